@@ -165,3 +165,21 @@ TEST_CASE("jkr: a slow approach is captured and comes to rest at the zero-load o
   CHECK(overlap / d0 == doctest::Approx(1.0).epsilon(0.01));
   CHECK(s.velocity(1).norm() < 1e-5);
 }
+
+TEST_CASE("velocity-dependent restitution: e(v) = e·(v/1 m/s)^(−k) at each impact speed, within 3 %") {
+  PairParams p;
+  p.restitution = 0.6;
+  p.restitution_velocity_exponent = 0.2;
+  p.static_friction = 0.0;
+  for (bool wall : {true, false})
+    for (double v : {0.3, 1.0, 3.0}) {
+      const Impact r = impact(p, wall, v, 1e-2);
+      const double expected = restitution_at_speed(p, v);
+      MESSAGE(fmt::format("{} v = {} m/s: e = {:.4f}, e(v) = {:.4f}", wall ? "sphere-wall" : "sphere-sphere", v,
+                          r.restitution, expected));
+      CHECK(r.restitution == doctest::Approx(expected).epsilon(0.03));
+    }
+  // The exponent changes the answer: at 3 m/s e(v) is 0.6·3^(−0.2) = 0.48, not 0.6.
+  CHECK(restitution_at_speed(p, 3.0) == doctest::Approx(0.6 * std::pow(3.0, -0.2)));
+  CHECK(restitution_at_speed(p, 1e-6) == 1.0);  // capped: slow impacts cannot gain energy
+}

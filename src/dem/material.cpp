@@ -67,6 +67,7 @@ void validate(const PairParams& p, std::string_view field) {
   require_non_negative(f + ".rolling_friction", p.rolling_friction);
   require_non_negative(f + ".surface_energy", p.surface_energy);
   core::require_in_range(f + ".rolling_damping_ratio", p.rolling_damping_ratio, 0.0, 1.0);
+  core::require_in_range(f + ".restitution_velocity_exponent", p.restitution_velocity_exponent, 0.0, 2.0);
 }
 
 NormalModel normal_model_from_keyword(std::string_view kw) {
@@ -110,7 +111,7 @@ void InteractionTable::set_pair(std::size_t i, std::size_t j, const PairParams& 
   c.params = p;
   c.e_star = effective_youngs_modulus(materials_[i], materials_[j]);
   c.g_star = effective_shear_modulus(materials_[i], materials_[j]);
-  c.damping_factor = -2.0 * std::sqrt(5.0 / 6.0) * damping_ratio_beta(p.restitution);
+  c.damping_factor = restitution_damping_factor(p.restitution);
   c.tangential_damping_ratio = std::sqrt(4.0 * c.g_star / c.e_star);
   if (p.normal == NormalModel::jkr && p.surface_energy > 0.0)
     c.jkr_gap_coefficient = -jkr::critical_overlap(c.e_star, 1.0, p.surface_energy);

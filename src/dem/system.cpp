@@ -31,6 +31,7 @@ System::System(InteractionTable table, SystemOptions options)
   core::require_in_range("options.skin_fraction", options_.skin_fraction, 0.0, 10.0);
   core::require_in_range("options.max_overlap_fraction", options_.max_overlap_fraction, 1e-6, 1.0);
   core::require_in_range("options.max_time_step_fraction", options_.max_time_step_fraction, 1e-6, 10.0);
+  if (options_.air.enabled) validate(options_.air, "options.air");
   for (std::size_t i = 0; i < table_.size(); ++i)
     for (std::size_t j = 0; j < table_.size(); ++j)
       if (!table_.is_set(i, j))
@@ -94,6 +95,7 @@ std::size_t System::add_clump(const ClumpTemplate& clump, const ClumpSpec& spec)
   b.mass = clump.properties.mass * density_ratio;
   b.inertia = clump.properties.principal_moments * density_ratio;
   b.rotation_locked = spec.rotation_locked;
+  b.drag_diameter = std::cbrt(6.0 * clump.properties.volume / std::numbers::pi);
   const Eigen::Matrix3d rot = b.q.toRotationMatrix();
   b.L = spec.rotation_locked ? Vec3::Zero() : Vec3(rot * b.inertia.cwiseProduct(rot.transpose() * spec.angular_velocity));
   b.first = static_cast<std::uint32_t>(x_.size());
@@ -152,9 +154,15 @@ void System::place_members(const Body& b, const Vec3& omega) {
 
 void System::kick_bodies(double half) {
   for (Body& b : bodies_) {
-    b.v += half * (body_force(static_cast<std::size_t>(&b - bodies_.data())) / b.mass + options_.gravity);
+    Vec3 f = body_force(static_cast<std::size_t>(&b - bodies_.data()));
+    if (options_.air.enabled) f += options_.air.force(b.v, b.drag_diameter);
+    b.v += half * (f / b.mass + options_.gravity);
     if (!b.rotation_locked) b.L += half * body_torque(b);
   }
+}
+
+Vec3 System::sphere_drag(std::size_t i) const {
+  return options_.air.enabled ? options_.air.force(v_[i], 2.0 * radius_[i]) : Vec3::Zero();
 }
 
 void System::set_body_velocity(std::size_t b, const Vec3& v, const Vec3& angular_velocity) {
@@ -667,7 +675,7 @@ void System::step() {
 #pragma omp parallel for schedule(static) num_threads(nt) if (n >= parallel_threshold) reduction(max : max_disp2)
   for (std::size_t i = 0; i < n; ++i) {
     if (body_of_[i] < 0) {
-      if (inv_mass_[i] > 0.0) v_[i] += half * (f_[i] * inv_mass_[i] + g);
+      if (inv_mass_[i] > 0.0) v_[i] += half * ((f_[i] + sphere_drag(i)) * inv_mass_[i] + g);
       w_[i] += (half * inv_inertia_[i]) * t_[i];
       x_[i] += dt * v_[i];
     }
@@ -700,7 +708,7 @@ void System::step() {
 #pragma omp parallel for schedule(static) num_threads(nt) if (n >= parallel_threshold) reduction(|| : bad)
   for (std::size_t i = 0; i < n; ++i) {
     if (body_of_[i] < 0) {
-      if (inv_mass_[i] > 0.0) v_[i] += half * (f_[i] * inv_mass_[i] + g);
+      if (inv_mass_[i] > 0.0) v_[i] += half * ((f_[i] + sphere_drag(i)) * inv_mass_[i] + g);
       w_[i] += (half * inv_inertia_[i]) * t_[i];
     }
     bad = bad || !x_[i].allFinite() || !v_[i].allFinite() || !w_[i].allFinite();

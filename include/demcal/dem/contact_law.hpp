@@ -1,7 +1,8 @@
 // Contact law slots as pure kernels: Hertz F = 4/3·E*·√R*·δ^(3/2) [N]; JKR (EDEM form)
 // F = 4E*a³/(3R*) − 4√(πγE*a³) with δ = a²/R* − √(4πγa/E*) [N, m]; restitution damping
 // F_d = −2√(5/6)·β·√(S·m*)·v with S_n = 2E*a, S_t = 8G*a [N]; Mindlin tangential spring
-// F_t = −S_t·δ_t capped at μs·|F_ne + 2F_c|; rolling type A (−μr·|F|·r·ω̂) and type C (Ai 2011).
+// F_t = −S_t·δ_t capped at μs·|F_ne + 2F_c|; rolling type A (−μr·|F|·r·ω̂) and type C (Ai 2011);
+// optionally e(v) = e·(v/1 m/s)^(−k) from the approach speed at first touch (PairParams).
 //
 // Notes on the paper (Eq. 4–9) against the JKR literature (Johnson, Kendall & Roberts 1971;
 // EDEM's "Hertz–Mindlin with JKR"); the code implements the law as written in the issue:
@@ -187,6 +188,9 @@ struct ContactHistory {
   Vec3 rolling = Vec3::Zero();     // type C spring torque [N·m]
   double jkr_root = 0.0;            // last scaled JKR root u (warm start; 0 = none)
   bool touched = false;            // hysteretic JKR: has this contact reached δ ≥ 0?
+  // Velocity-dependent restitution: −2√(5/6)·β(e(v_impact)) of this contact, fixed at first touch
+  // (negative = not yet set; unused when the pair's restitution does not depend on speed).
+  double impact_damping_factor = -1.0;
 };
 
 // Geometry and kinematics of one contact. Inverse masses / inertias are 0 for walls, fixed
@@ -241,7 +245,13 @@ struct ContactOutput {
   const double s_n = 2.0 * pc.e_star * nr.contact_radius;
   const double s_t = 8.0 * pc.g_star * nr.contact_radius;
   const double vn = in.v_rel.dot(in.n);
-  const double eta_n = pc.damping_factor * std::sqrt(s_n * m_eff);
+  double damping = pc.damping_factor;
+  if (p.restitution_velocity_exponent > 0.0) {
+    if (h.impact_damping_factor < 0.0)
+      h.impact_damping_factor = restitution_damping_factor(restitution_at_speed(p, std::abs(vn)));
+    damping = h.impact_damping_factor;
+  }
+  const double eta_n = damping * std::sqrt(s_n * m_eff);
   const double fn = nr.force - eta_n * vn;
   const Vec3 v_t = in.v_rel - vn * in.n;
   const double eta_t = eta_n * pc.tangential_damping_ratio;  // √(S_t/S_n) = √(4G*/E*)

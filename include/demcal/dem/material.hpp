@@ -3,6 +3,7 @@
 // 1/G* = (2−ν1)/G1 + (2−ν2)/G2 [Pa], 1/R* = 1/R1 + 1/R2 [m], m* = m1·m2/(m1+m2) [kg],
 // β = ln e / √(ln²e + π²) (damping ratio from the restitution coefficient e).
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -48,7 +49,19 @@ struct PairParams {
   // true: cohesion only after first touch (δ > 0), released when the gap passes δc.
   bool jkr_hysteretic = false;
   double rolling_damping_ratio = 0.3;  // ηr of type C [-], in [0, 1]
+  // Velocity-dependent restitution e(v) = min(1, e·(v/v_ref)^(−k)), v the normal approach speed at
+  // first touch, v_ref = restitution_reference_speed: viscoelastic solids lose a larger share of
+  // their energy in faster impacts (Kuwabara & Kono 1987; Brilliantov et al. 1996 find
+  // 1 − e ∝ v^(1/5)). k = 0 (the default) is the constant e of EDEM's Hertz–Mindlin.
+  double restitution_velocity_exponent = 0.0;  // k [-], in [0, 2]
 };
+
+inline constexpr double restitution_reference_speed = 1.0;  // v_ref [m/s]: e is the restitution at 1 m/s
+// e(v) of PairParams::restitution_velocity_exponent [-].
+inline double restitution_at_speed(const PairParams& p, double impact_speed) {
+  if (p.restitution_velocity_exponent == 0.0 || !(impact_speed > 0.0)) return p.restitution;
+  return std::min(1.0, p.restitution * std::pow(impact_speed / restitution_reference_speed, -p.restitution_velocity_exponent));
+}
 
 void validate(const PairParams& p, std::string_view field);
 
@@ -71,6 +84,10 @@ inline double effective_mass(double m1, double m2) {
 }
 // β = ln e / √(ln²e + π²) ∈ (−∞, 0]; 0 for e = 1.
 double damping_ratio_beta(double restitution);
+// −2√(5/6)·β(e) ≥ 0: the normal damping coefficient is this factor times √(S_n·m*).
+inline double restitution_damping_factor(double restitution) {
+  return -2.0 * std::sqrt(5.0 / 6.0) * damping_ratio_beta(restitution);
+}
 
 // Everything a contact kernel needs for one material pair, derived once.
 struct PairConstants {

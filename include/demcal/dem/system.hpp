@@ -18,6 +18,7 @@
 
 #include "demcal/dem/clump.hpp"
 #include "demcal/dem/contact_law.hpp"
+#include "demcal/dem/drag.hpp"
 #include "demcal/dem/material.hpp"
 #include "demcal/dem/scaling.hpp"
 #include "demcal/dem/triangle_mesh.hpp"
@@ -87,6 +88,9 @@ struct SystemOptions {
   double max_overlap_fraction = 0.1;      // δ/R_min beyond this is an instability
   double max_time_step_fraction = 1.0;    // Δt above this × Rayleigh time is refused
   int threads = 0;                        // 0: OpenMP default
+  // Drag of the surrounding air on every free sphere and clump (off by default: the lab tests
+  // model the paper's EDEM runs, which have no air; closing the loop can switch it on).
+  AirDrag air;
 };
 
 class System {
@@ -193,11 +197,13 @@ private:
     double mass = 0.0;
     std::uint32_t first = 0, count = 0;
     bool rotation_locked = false;
+    double drag_diameter = 0.0;    // volume-equivalent diameter [m], for air drag
   };
   Vec3 body_omega(const Body& b, const Eigen::Quaterniond& q) const;
   Vec3 body_torque(const Body& b) const;  // about the centre of mass, from the members' f_ and t_
   void place_members(const Body& b, const Vec3& omega);
   void kick_bodies(double half);
+  Vec3 sphere_drag(std::size_t i) const;  // air drag on free sphere i [N]; zero without air
   template <class Wall>
   void set_motion(Wall& w, const std::string& field, const Vec3& velocity, const Vec3& angular_velocity, const Vec3& pivot);
   // Overlap of particle i with wall k (−∞ if outside a disc wall's radius).
