@@ -288,7 +288,12 @@ struct Chain {
   std::map<std::string, std::vector<std::string>> factor_cache;
   const std::vector<std::string>& factors_of(const std::string& test, const json& cfg) {
     auto it = factor_cache.find(test);
-    if (it == factor_cache.end()) it = factor_cache.emplace(test, campaign_test_factory(config)(test, cfg)->factors()).first;
+    if (it == factor_cache.end()) {
+      const auto t = campaign_test_factory(config)(test, cfg);
+      std::vector<std::string> names = t->factors();
+      lab::append_unique(names, t->optional_factors());  // effects the user switched on in the fixed set
+      it = factor_cache.emplace(test, std::move(names)).first;
+    }
     return it->second;
   }
 

@@ -34,6 +34,13 @@ const std::vector<QuantityKind>& quantity_kinds() {
       {"shear_modulus", "Pa", 0, inf, true, true, "shear modulus G"},
       {"density", "kg/m^3", 0, inf, true, true, "particle density rho"},
       {"scaling_factor", "-", 1, inf, false, true, "coarse-graining factor h (1 = real size)"},
+      {"restitution_velocity_exponent", "-", 0, 2, false, false, "k of e(v) = e (v / 1 m/s)^-k"},
+      {"rolling_damping_ratio", "-", 0, 1, false, false, "type C rolling damping ratio eta_r"},
+      {"drag_factor", "-", 0, 100, true, false, "air-drag coefficient multiplier (shape correction)"},
+      {"viscosity", "Pa s", 0, inf, true, true, "dynamic viscosity of the gas mu"},
+      {"water_content", "-", 0, 1, false, false, "water content w, kg of water per kg of dry solid"},
+      {"surface_energy_per_water_content", "J/m^2", 0, inf, false, true,
+       "moisture cohesion slope d(gamma)/dw: gamma(w) = gamma + slope * w"},
   };
   return kinds;
 }

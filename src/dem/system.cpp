@@ -488,14 +488,14 @@ void System::compute_forces() {
   Vec3 shifts[27];
   for (int c = 0; c < 27; ++c) shifts[c] = image_shift(static_cast<std::uint8_t>(c));
   const double dt = dt_;
-  double worst = 0.0;
-  std::size_t count = 0;
   const int nt = options_.threads > 0 ? options_.threads : omp_get_max_threads();
   // Pass 1, by rows: particle i owns its row, so its side of every pair (and its walls) is
   // summed without races; the j side goes to the pair's slot. Pass 2 adds the slots through the
   // transpose list. The order of every sum is fixed, so any thread count gives the same bits.
-#pragma omp parallel num_threads(nt) if (n >= parallel_threshold) reduction(max : worst) reduction(+ : count)
-  {
+  // The passes are orphaned work-sharing loops: a small system calls them outside any parallel
+  // region, because a one-thread OpenMP team still pays futex calls at every barrier (five per
+  // step, 20 µs: 50× the force work of a single falling seed).
+  auto passes = [&](double& worst, std::size_t& count) {
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
@@ -639,6 +639,14 @@ void System::compute_forces() {
       f_[i] = f;
       t_[i] = t;
     }
+  };
+  double worst = 0.0;
+  std::size_t count = 0;
+  if (n >= parallel_threshold && nt > 1) {
+#pragma omp parallel num_threads(nt) reduction(max : worst) reduction(+ : count)
+    passes(worst, count);
+  } else {
+    passes(worst, count);
   }
   worst_overlap_ratio_ = worst;
   contact_count_ = count;
@@ -672,14 +680,24 @@ void System::step() {
     b.x += dt * b.v;
     place_members(b, body_omega(b, b.q));
   }
-#pragma omp parallel for schedule(static) num_threads(nt) if (n >= parallel_threshold) reduction(max : max_disp2)
-  for (std::size_t i = 0; i < n; ++i) {
-    if (body_of_[i] < 0) {
-      if (inv_mass_[i] > 0.0) v_[i] += half * ((f_[i] + sphere_drag(i)) * inv_mass_[i] + g);
-      w_[i] += (half * inv_inertia_[i]) * t_[i];
-      x_[i] += dt * v_[i];
+  // As in compute_forces: no OpenMP region at all for small systems (a one-thread team costs futex calls).
+  const bool parallel = n >= parallel_threshold && nt > 1;
+  auto kick_drift = [&](double& max_disp2) {
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (body_of_[i] < 0) {
+        if (inv_mass_[i] > 0.0) v_[i] += half * ((f_[i] + sphere_drag(i)) * inv_mass_[i] + g);
+        w_[i] += (half * inv_inertia_[i]) * t_[i];
+        x_[i] += dt * v_[i];
+      }
+      max_disp2 = std::max(max_disp2, (x_[i] - x_build_[i]).squaredNorm());
     }
-    max_disp2 = std::max(max_disp2, (x_[i] - x_build_[i]).squaredNorm());
+  };
+  if (parallel) {
+#pragma omp parallel num_threads(nt) reduction(max : max_disp2)
+    kick_drift(max_disp2);
+  } else {
+    kick_drift(max_disp2);
   }
   for (PlaneWall& w : walls_) {
     const double wn = w.angular_velocity.norm();
@@ -705,13 +723,21 @@ void System::step() {
   kick_bodies(half);
   for (const Body& b : bodies_) place_members(b, body_omega(b, b.q));
   bool bad = false;
-#pragma omp parallel for schedule(static) num_threads(nt) if (n >= parallel_threshold) reduction(|| : bad)
-  for (std::size_t i = 0; i < n; ++i) {
-    if (body_of_[i] < 0) {
-      if (inv_mass_[i] > 0.0) v_[i] += half * ((f_[i] + sphere_drag(i)) * inv_mass_[i] + g);
-      w_[i] += (half * inv_inertia_[i]) * t_[i];
+  auto kick = [&](bool& bad) {
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (body_of_[i] < 0) {
+        if (inv_mass_[i] > 0.0) v_[i] += half * ((f_[i] + sphere_drag(i)) * inv_mass_[i] + g);
+        w_[i] += (half * inv_inertia_[i]) * t_[i];
+      }
+      bad = bad || !x_[i].allFinite() || !v_[i].allFinite() || !w_[i].allFinite();
     }
-    bad = bad || !x_[i].allFinite() || !v_[i].allFinite() || !w_[i].allFinite();
+  };
+  if (parallel) {
+#pragma omp parallel num_threads(nt) reduction(|| : bad)
+    kick(bad);
+  } else {
+    kick(bad);
   }
   non_finite_ = bad;
   if (bad || !(worst_overlap_ratio_ <= options_.max_overlap_fraction)) report_instability();

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "demcal/core/error.hpp"
+#include "demcal/lab/effects.hpp"
 
 namespace demcal::lab {
 
@@ -22,9 +23,24 @@ std::string swapped_pair_name(const std::string& name) {
   return name.substr(dash + 1, dot - dash - 1) + "-" + name.substr(0, dash) + name.substr(dot);
 }
 
+namespace {
+const core::Parameter* find_either_order(const core::ParameterSet& params, const std::string& name) {
+  if (const auto* p = find(params, name)) return p;
+  return find(params, swapped_pair_name(name));
+}
+}  // namespace
+
+bool has_parameter(const core::ParameterSet& params, const std::string& name) {
+  return find_either_order(params, name) != nullptr;
+}
+
+double optional_value(const core::ParameterSet& params, const std::string& name, double fallback) {
+  const core::Parameter* p = find_either_order(params, name);
+  return p ? p->value : fallback;
+}
+
 double parameter_value(const core::ParameterSet& params, const std::string& name) {
-  if (const auto* p = find(params, name)) return p->value;
-  if (const auto* p = find(params, swapped_pair_name(name))) return p->value;
+  if (const auto* p = find_either_order(params, name)) return p->value;
   throw core::InputError("parameters." + name, "is required by the virtual test but missing from the parameter set");
 }
 
@@ -58,10 +74,17 @@ dem::PairParams pair_from(const core::ParameterSet& params, const std::string& a
   p.static_friction = parameter_value(params, s + ".static_friction");
   p.rolling_friction = parameter_value(params, s + ".rolling_friction");
   p.rolling = rolling;
-  if (with_surface_energy) {
-    p.surface_energy = parameter_value(params, s + ".surface_energy");
-    if (p.surface_energy > 0) p.normal = dem::NormalModel::jkr;
+  p.surface_energy = with_surface_energy ? parameter_value(params, s + ".surface_energy")
+                                         : optional_value(params, s + ".surface_energy", 0.0);
+  const double slope = std::max(optional_value(params, a + ".surface_energy_per_water_content", 0.0),
+                                optional_value(params, b + ".surface_energy_per_water_content", 0.0));
+  p.surface_energy += slope * optional_value(params, std::string(environment_scope) + ".water_content", 0.0);
+  if (p.surface_energy > 0) p.normal = dem::NormalModel::jkr;
+  if (has_parameter(params, s + ".rolling_damping_ratio")) {
+    p.rolling = dem::RollingModel::epsd;
+    p.rolling_damping_ratio = parameter_value(params, s + ".rolling_damping_ratio");
   }
+  p.restitution_velocity_exponent = optional_value(params, s + ".restitution_velocity_exponent", 0.0);
   dem::validate(p, "parameters." + s);
   return p;
 }

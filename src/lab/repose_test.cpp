@@ -17,6 +17,7 @@
 #include "demcal/dem/system.hpp"
 #include "demcal/dem/time_step.hpp"
 #include "demcal/lab/heap_render.hpp"
+#include "demcal/lab/effects.hpp"
 #include "demcal/lab/lab_materials.hpp"
 
 namespace demcal::lab {
@@ -114,6 +115,10 @@ std::vector<std::string> ReposeTest::factors() const {
   return f;
 }
 
+std::vector<std::string> ReposeTest::optional_factors() const {
+  return effect_parameter_names({"powder", "steel"}, {{"powder", "powder"}, {"powder", "steel"}});
+}
+
 std::uint64_t ReposeTest::factory_seed(std::uint64_t run_seed) {
   // Mixed with a constant of this test so that two tests run with the same seed draw different streams.
   return splitmix64(run_seed ^ 0x7265706f73650000ull);  // "repose"
@@ -142,6 +147,9 @@ Responses ReposeTest::evaluate(const core::ParameterSet& params, const std::vect
 
   dem::SystemOptions so;
   so.threads = c.threads;
+  // Drag acts on the simulated (coarse-grained) particles as they are: it does not scale like the
+  // contact forces, so a scaled pour feels less air than the real powder (see the airflow issue).
+  so.air = air_drag_from(params);
   dem::System sys(table, so);
   sys.set_scaling(scaling);
 

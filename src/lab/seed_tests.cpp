@@ -8,6 +8,7 @@
 #include "demcal/core/error.hpp"
 #include "demcal/dem/clump.hpp"
 #include "demcal/dem/system.hpp"
+#include "demcal/lab/effects.hpp"
 #include "demcal/lab/identity_test.hpp"
 #include "demcal/lab/lab_materials.hpp"
 #include "demcal/lab/trajectory_measures.hpp"
@@ -21,6 +22,10 @@ using nlohmann::json;
 namespace {
 
 constexpr std::size_t seed_material = 0, powder_material = 1;
+
+std::vector<std::string> seed_plate_optional_factors() {
+  return effect_parameter_names({"seed", "powder"}, {{"seed", "powder"}});
+}
 
 std::vector<std::string> seed_plate_factors() {
   std::vector<std::string> f = material_parameter_names("seed");
@@ -41,6 +46,7 @@ dem::System seed_plate_system(const core::ParameterSet& params, const RunOptions
   t.set_pair(seed_material, seed_material, sp);
   t.set_pair(seed_material, powder_material, sp);
   t.set_pair(powder_material, powder_material, sp);
+  options.air = air_drag_from(params);
   return dem::System(std::move(t), options);
 }
 
@@ -125,11 +131,14 @@ ReboundTest::ReboundTest(ReboundConfig c) : config_(c) {
 }
 
 std::vector<std::string> ReboundTest::factors() const { return seed_plate_factors(); }
+std::vector<std::string> ReboundTest::optional_factors() const { return seed_plate_optional_factors(); }
 
 Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vector<double>&, const RunOptions& o) const {
   const RunClock clock;
-  const int n = o.profile == "quick" ? config_.orientations_quick : config_.orientations_paper;
-  const double rest_z = flat_rest_height(), g = 9.81;
+  const bool sphere = config_.body == ReboundBody::sphere;
+  const int n = sphere ? 1 : o.profile == "quick" ? config_.orientations_quick : config_.orientations_paper;
+  const double sphere_radius = std::cbrt(3 * seed_template().properties.volume / (4 * std::numbers::pi));
+  const double rest_z = sphere ? sphere_radius : flat_rest_height(), g = 9.81;
   const double fall_time = std::sqrt(2 * config_.drop_height / g);
   std::vector<double> heights;
   json runs = json::array();
@@ -146,11 +155,18 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
     dem::ClumpSpec c;
     c.orientation = random_orientation(o.seed, k);
     c.material = seed_material;
-    c.position = Vec3(0, 0, config_.drop_height - lowest_offset(c.orientation));
-    s.add_clump(seed_template(), c);
+    if (sphere) {
+      s.add_sphere(dem::SphereSpec{Vec3(0, 0, config_.drop_height + sphere_radius), Vec3::Zero(), Vec3::Zero(),
+                                   sphere_radius, seed_material});
+    } else {
+      c.position = Vec3(0, 0, config_.drop_height - lowest_offset(c.orientation));
+      s.add_clump(seed_template(), c);
+    }
+    auto height = [&] { return sphere ? s.position(0).z() : s.body_position(0).z(); };
+    auto velocity = [&] { return sphere ? s.velocity(0) : s.body_velocity(0); };
     s.set_time_step_fraction(lab_time_step_fraction);
     const long every = std::max(1L, std::lround(config_.sample_interval / s.time_step()));
-    std::vector<double> t{0}, z{s.body_position(0).z()};
+    std::vector<double> t{0}, z{height()};
     bool touched = false;
     double z_low = INFINITY, z_high = -INFINITY;  // sampled extremes since the first touch
     std::string stop = "time limit";
@@ -161,17 +177,17 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
       s.run(every);
       steps += every;
       t.push_back(s.time());
-      z.push_back(s.body_position(0).z());
+      z.push_back(height());
       touched = touched || s.contact_count() > 0;
       if (!touched) continue;
       z_low = std::min(z_low, z.back());
       z_high = std::max(z_high, z.back());
-      if (s.contact_count() == 0 && s.body_velocity(0).z() < 0 && z_high > z_low + 0.1e-3 &&
+      if (s.contact_count() == 0 && velocity().z() < 0 && z_high > z_low + 0.1e-3 &&
           z.back() < z_high - 0.5e-3) {
         stop = "past the apex";
         break;
       }
-      if (s.body_velocity(0).norm() < 1e-3 && s.contact_count() > 0 && s.time() > fall_time + 0.05) {
+      if (velocity().norm() < 1e-3 && s.contact_count() > 0 && s.time() > fall_time + 0.05) {
         stop = "at rest on the plate";
         break;
       }
@@ -179,7 +195,7 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
     const Rebound r = measure_rebound(to_vector(t), to_vector(z), rest_z);
     heights.push_back(r.height);
     const Eigen::Quaterniond& q = c.orientation;
-    runs.push_back({{"orientation_wxyz", {q.w(), q.x(), q.y(), q.z()}},
+    runs.push_back({{"orientation_wxyz", sphere ? json(nullptr) : json{q.w(), q.x(), q.y(), q.z()}},
                     {"rebound_height_m", r.height},
                     {"bounced", r.bounced},
                     {"apex_time_s", r.apex_time},
@@ -200,6 +216,7 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
   out.diagnostics["sd_m"] = n > 1 ? std::sqrt(ss / (n - 1)) : 0.0;
   out.diagnostics["runs"] = runs;
   out.diagnostics["plate"] = "wall with the seed-powder interaction";
+  out.diagnostics["body"] = sphere ? "sphere of the seed's volume" : "seed clump";
   return out;
 }
 
@@ -217,6 +234,7 @@ InclineTest::InclineTest(InclineConfig c) : config_(c) {
 }
 
 std::vector<std::string> InclineTest::factors() const { return seed_plate_factors(); }
+std::vector<std::string> InclineTest::optional_factors() const { return seed_plate_optional_factors(); }
 
 Responses InclineTest::evaluate(const core::ParameterSet& params, const std::vector<double>&, const RunOptions& o) const {
   const RunClock clock;
@@ -291,6 +309,7 @@ RollingTest::RollingTest(RollingConfig c) : config_(c) {
 }
 
 std::vector<std::string> RollingTest::factors() const { return seed_plate_factors(); }
+std::vector<std::string> RollingTest::optional_factors() const { return seed_plate_optional_factors(); }
 
 Responses RollingTest::evaluate(const core::ParameterSet& params, const std::vector<double>&, const RunOptions& o) const {
   const RunClock clock;
@@ -373,7 +392,15 @@ Responses RollingTest::evaluate(const core::ParameterSet& params, const std::vec
 
 void from_json(const json& j, ReboundConfig& c) {
   double quick = c.orientations_quick, paper = c.orientations_paper;
-  read_fields(j, "rebound", {{"drop_height", &c.drop_height, 1e-3, 2.0, 1},
+  json numbers = j;
+  if (j.is_object() && j.contains("body")) {
+    const json& b = j["body"];
+    if (b == "seed") c.body = ReboundBody::seed;
+    else if (b == "sphere") c.body = ReboundBody::sphere;
+    else throw InputError("rebound.body", "must be \"seed\" or \"sphere\"");
+    numbers.erase("body");
+  }
+  read_fields(numbers, "rebound", {{"drop_height", &c.drop_height, 1e-3, 2.0, 1},
                              {"orientations_quick", &quick, 1, 1000, 1},
                              {"orientations_paper", &paper, 1, 1000, 1},
                              {"sample_interval", &c.sample_interval, 1e-6, 1e-2, 1}});

@@ -25,8 +25,12 @@ std::vector<std::string> pair_parameter_names(const std::string& a, const std::s
 // InputError naming the parameter if absent; dem::validate checks the ranges.
 dem::Material material_from(const core::ParameterSet& params, const std::string& material, bool quick);
 
-// Reads "<a>-<b>.*" (or "<b>-<a>.*"). The normal model is JKR if with_surface_energy and γ > 0,
-// else Hertz; rolling is EDEM's constant torque (type A) unless `rolling` says otherwise.
+// Reads "<a>-<b>.*" (or "<b>-<a>.*"). γ is required if with_surface_energy, else read when present;
+// moisture adds (dγ/dw)·w, dγ/dw the larger of "<a>." and "<b>.surface_energy_per_water_content"
+// (the wetter surface forms the bridges), w = "environment.water_content" (0 if absent). The normal
+// model is JKR if γ > 0, else Hertz. Rolling is EDEM's constant torque (type A) unless `rolling`
+// says otherwise or the pair carries "rolling_damping_ratio" (type C); a pair's
+// "restitution_velocity_exponent" makes e depend on the impact speed (effects.hpp).
 dem::PairParams pair_from(const core::ParameterSet& params, const std::string& a, const std::string& b,
                           bool with_surface_energy, dem::RollingModel rolling = dem::RollingModel::constant_torque);
 
@@ -36,6 +40,9 @@ std::string swapped_pair_name(const std::string& name);
 
 // Value of a parameter by name (either pair order for "<a>-<b>.<quantity>"); InputError if absent.
 double parameter_value(const core::ParameterSet& params, const std::string& name);
+// The same for parameters a test reads only when present (effects, conditions).
+bool has_parameter(const core::ParameterSet& params, const std::string& name);
+double optional_value(const core::ParameterSet& params, const std::string& name, double fallback);
 
 // Appends `names` to `out` if not yet present (factor lists of tests that share materials).
 void append_unique(std::vector<std::string>& out, const std::vector<std::string>& names);

@@ -72,6 +72,7 @@ public:
   // static_friction, rolling_friction, surface_energy}, powder-steel.{restitution, static_friction,
   // rolling_friction}.
   std::vector<std::string> factors() const override;
+  std::vector<std::string> optional_factors() const override;
   std::vector<std::string> responses() const override { return {"repose_angle"}; }  // rad
   const ReposeTestConfig& config() const { return config_; }
 

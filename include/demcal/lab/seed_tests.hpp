@@ -18,7 +18,12 @@ inline constexpr double degree = std::numbers::pi / 180;  // rad
 // properties without the cost of a glued particle bed (a bed would add particle-scale roughness; it
 // is not offered yet, see the README).
 
+// What is dropped in the rebound test: the seed clump, or a sphere of the seed's volume and density
+// (no orientation to average, so one run; for fast studies and the closing-the-loop examples).
+enum class ReboundBody { seed, sphere };
+
 struct ReboundConfig {
+  ReboundBody body = ReboundBody::seed;
   double drop_height = 0.150;  // lowest point of the seed above the plate at release, m (assumption:
                                // the paper does not state it; y ≈ e²·H, so e scales as H^(−1/2))
   int orientations_quick = 4, orientations_paper = 10;  // random initial orientations averaged
@@ -52,6 +57,7 @@ public:
   explicit ReboundTest(ReboundConfig c = {});
   std::string name() const override { return "rebound"; }
   std::vector<std::string> factors() const override;
+  std::vector<std::string> optional_factors() const override;
   std::vector<std::string> responses() const override { return {"rebound_height"}; }
 
 protected:
@@ -66,6 +72,7 @@ public:
   explicit InclineTest(InclineConfig c = {});
   std::string name() const override { return "incline"; }
   std::vector<std::string> factors() const override;
+  std::vector<std::string> optional_factors() const override;
   std::vector<std::string> responses() const override { return {"sliding_angle"}; }
 
 protected:
@@ -80,6 +87,7 @@ public:
   explicit RollingTest(RollingConfig c = {});
   std::string name() const override { return "rolling"; }
   std::vector<std::string> factors() const override;
+  std::vector<std::string> optional_factors() const override;
   std::vector<std::string> responses() const override { return {"rolling_distance"}; }
 
 protected:
@@ -90,7 +98,7 @@ private:
 };
 
 // Strict JSON forms (unknown keys and out-of-range values are InputErrors naming the key); angles in
-// the JSON are in degrees ("start_angle_quick_deg", ...), lengths in m.
+// the JSON are in degrees ("start_angle_quick_deg", ...), lengths in m; rebound "body": "seed" | "sphere".
 void from_json(const nlohmann::json& j, ReboundConfig& c);
 void from_json(const nlohmann::json& j, InclineConfig& c);
 void from_json(const nlohmann::json& j, RollingConfig& c);

@@ -46,6 +46,9 @@ public:
   virtual std::string name() const = 0;
   // Parameter names of core::ParameterSet the responses depend on, e.g. "seed-powder.restitution".
   virtual std::vector<std::string> factors() const = 0;
+  // Parameters read only when present: the effects of lab/effects.hpp this test's physics has, and
+  // the environment conditions they depend on. Absent, the test is the model without the effect.
+  virtual std::vector<std::string> optional_factors() const { return {}; }
   virtual std::vector<std::string> responses() const = 0;
 
   // Validates options, reads nothing but the factors, checks the result against responses().
