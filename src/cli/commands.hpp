@@ -13,5 +13,6 @@ void add_bench_command(CLI::App& app);
 void add_lab_command(CLI::App& app);
 void add_sweep_command(CLI::App& app);
 void add_calibrate_command(CLI::App& app);
+void add_loop_command(CLI::App& app);  // loop and synth
 
 }  // namespace demcal::cli

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   demcal::cli::add_lab_command(app);
   demcal::cli::add_sweep_command(app);
   demcal::cli::add_calibrate_command(app);
+  demcal::cli::add_loop_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -26,6 +26,19 @@ const Parameter& ParameterSet::get(const std::string& name) const {
   throw InputError("parameters", "no parameter named " + name);
 }
 
+Parameter make_parameter(const std::string& name, double value, const std::string& field) {
+  Parameter p;
+  p.name = name;
+  p.value = value;
+  const auto dot = name.rfind('.');
+  if (dot == std::string::npos || dot == 0 || dot + 1 == name.size())
+    throw InputError(field, fmt::format("'{}' must be <scope>.<quantity>, e.g. powder-powder.restitution", name));
+  const QuantityKind& kind = quantity_kind(p.quantity(), field);
+  require_quantity(kind, value, field);
+  p.unit = kind.unit;
+  return p;
+}
+
 void ParameterSet::set(Parameter p) {
   for (auto& q : parameters)
     if (q.name == p.name) {

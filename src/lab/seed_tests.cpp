@@ -72,6 +72,16 @@ Eigen::Quaterniond random_orientation(std::uint64_t seed, int k) {
   return Eigen::Quaterniond(c[0], c[1], c[2], c[3]).normalized();
 }
 
+// Hertz contact duration of body 0's smallest sphere landing on the plate at `speed` with the body's
+// whole mass [s] (the shortest contact the drop can make: t_c ∝ (m*²/(E*²R*v))^(1/5)).
+double impact_duration(const dem::System& s, double speed) {
+  double r = INFINITY;
+  for (std::size_t i = 0; i < s.size(); ++i) r = std::min(r, s.radius(i));
+  const dem::PairConstants& pc = s.table().pair(seed_material, powder_material);
+  const double mass = s.body_count() > 0 ? s.body_mass(0) : s.mass(0);
+  return dem::hertz_impact_duration(mass, speed, pc.e_star, r);
+}
+
 struct RunClock {
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
   double seconds() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
@@ -128,6 +138,7 @@ ReboundTest::ReboundTest(ReboundConfig c) : config_(c) {
   core::require_in_range("rebound.orientations_quick", static_cast<long long>(c.orientations_quick), 1, 1000);
   core::require_in_range("rebound.orientations_paper", static_cast<long long>(c.orientations_paper), 1, 1000);
   core::require_in_range("rebound.sample_interval", c.sample_interval, 1e-6, 1e-2);
+  core::require_in_range("rebound.impact_steps", c.impact_steps, 5, 1000);
 }
 
 std::vector<std::string> ReboundTest::factors() const { return seed_plate_factors(); }
@@ -164,8 +175,20 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
     }
     auto height = [&] { return sphere ? s.position(0).z() : s.body_position(0).z(); };
     auto velocity = [&] { return sphere ? s.velocity(0) : s.body_velocity(0); };
+    // Largest distance of a member surface from the seed's centre of mass [m].
+    auto bounding_radius = [] {
+      double r = 0;
+      for (const auto& m : seed_template().spheres) r = std::max(r, m.center.norm() + m.radius);
+      return r;
+    };
     s.set_time_step_fraction(lab_time_step_fraction);
-    const long every = std::max(1L, std::lround(config_.sample_interval / s.time_step()));
+    // The Rayleigh step does not know the impact speed: a landing at √(2gH) lasts only ~10 such
+    // steps, and where the first step of the contact falls then moves the restitution by ±2 %
+    // (from one radius to the next 1e-4 larger). Near the plate the step is cut so that the Hertz
+    // contact at that speed spans impact_steps steps; free flight keeps the Rayleigh step.
+    const double free_dt = s.time_step();
+    const double impact_dt = std::min(free_dt, impact_duration(s, std::sqrt(2 * g * config_.drop_height)) / config_.impact_steps);
+    const double reach = sphere ? sphere_radius : bounding_radius();
     std::vector<double> t{0}, z{height()};
     bool touched = false;
     double z_low = INFINITY, z_high = -INFINITY;  // sampled extremes since the first touch
@@ -174,11 +197,20 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
     // goes on until it is clearly coming down from its highest point (or lies still), and the
     // rebound is the highest sampled centre of mass after the first impact.
     while (s.time() < fall_time + 0.5) {
-      s.run(every);
-      steps += every;
+      // Fine steps while the body is within two sample intervals' travel of the plate. Contact is
+      // checked at every step, not only at the samples: an impact is far shorter than a sample
+      // interval, and a touch missed between samples would make the run wait for a later bounce.
+      const bool near = height() - reach < 2 * velocity().norm() * config_.sample_interval + 1e-3 || s.contact_count() > 0;
+      const double dt = near ? impact_dt : free_dt;
+      if (s.time_step() != dt) s.set_time_step(dt);
+      const long n_steps = std::max(1L, std::lround(config_.sample_interval / dt));
+      for (long step = 0; step < n_steps; ++step) {
+        s.step();
+        touched = touched || s.contact_count() > 0;
+      }
+      steps += n_steps;
       t.push_back(s.time());
       z.push_back(height());
-      touched = touched || s.contact_count() > 0;
       if (!touched) continue;
       z_low = std::min(z_low, z.back());
       z_high = std::max(z_high, z.back());
@@ -403,7 +435,8 @@ void from_json(const json& j, ReboundConfig& c) {
   read_fields(numbers, "rebound", {{"drop_height", &c.drop_height, 1e-3, 2.0, 1},
                              {"orientations_quick", &quick, 1, 1000, 1},
                              {"orientations_paper", &paper, 1, 1000, 1},
-                             {"sample_interval", &c.sample_interval, 1e-6, 1e-2, 1}});
+                             {"sample_interval", &c.sample_interval, 1e-6, 1e-2, 1},
+                             {"impact_steps", &c.impact_steps, 5, 1000, 1}});
   c.orientations_quick = static_cast<int>(quick);
   c.orientations_paper = static_cast<int>(paper);
 }

@@ -2,7 +2,9 @@
 #pragma once
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
+#include <string_view>
 
 #include "demcal/core/error.hpp"
 
@@ -17,5 +19,17 @@ T get_as(const nlohmann::json& j, const std::string& field) {
     throw InputError(field, fmt::format("has the wrong type ({})", j.type_name()));
   }
 }
+
+// InputError naming `field` unless j is an object whose keys are all in `allowed` (the message
+// lists them).
+void check_keys(const nlohmann::json& j, const std::string& field, const std::set<std::string>& allowed);
+// j[key] as a finite number / a string; InputError naming field.key when absent or of the wrong type.
+double required_number(const nlohmann::json& j, const std::string& key, const std::string& field);
+std::string required_text(const nlohmann::json& j, const std::string& key, const std::string& field);
+
+// SI factor of a display unit a user may write measured values and conditions in: the value in SI
+// is value × factor. Known: m, mm, rad, deg, s, m/s, mm/s, rad/s, deg/s, kg, g, %, -, J/m^2, Pa;
+// anything else is an InputError naming `field` and the list.
+double display_unit_factor(std::string_view unit, const std::string& field);
 
 }  // namespace demcal::core

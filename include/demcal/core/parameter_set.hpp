@@ -43,6 +43,10 @@ struct ParameterSet {
   void set(Parameter p);  // replaces a parameter of the same name, else appends
 };
 
+// A parameter named "<scope>.<quantity>" with the unit of its quantity kind; InputError naming
+// `field` for a malformed name, an unknown quantity or a value outside the quantity's range.
+Parameter make_parameter(const std::string& name, double value, const std::string& field);
+
 // Serialization beside the struct; from_json validates every field (unknown keys, units, ranges,
 // duplicate names) and throws InputError naming it, e.g. "parameters[3].value".
 void to_json(nlohmann::json& j, const ParameterSet& s);

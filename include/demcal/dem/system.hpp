@@ -155,6 +155,7 @@ public:
 
   // Rigid clumps.
   std::size_t body_count() const { return bodies_.size(); }
+  const InteractionTable& table() const { return table_; }
   const Vec3& body_position(std::size_t b) const { return bodies_[b].x; }  // centre of mass [m]
   const Vec3& body_velocity(std::size_t b) const { return bodies_[b].v; }
   Vec3 body_angular_velocity(std::size_t b) const;                          // world frame [rad/s]

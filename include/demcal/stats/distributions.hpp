@@ -1,5 +1,5 @@
-// Tail probabilities and quantiles of the F and Student t distributions (GSL), used by every test.
-// p = P(F(df1, df2) > f);  t_q = t such that P(T(df) < t) = q.
+// Tail probabilities and quantiles of the F, Student t and χ² distributions (GSL), used by every test.
+// p = P(F(df1, df2) > f);  t_q = t such that P(T(df) < t) = q;  p = P(χ²(df) > x);  p = P(|T(df)| > |t|).
 #pragma once
 
 namespace demcal::stats {
@@ -8,5 +8,11 @@ namespace demcal::stats {
 double f_upper_tail(double f, double df1, double df2);
 // Quantile of Student's t with df degrees of freedom.
 double t_quantile(double q, double df);
+// Upper-tail probability of χ² with df degrees of freedom; NaN if undefined.
+double chi2_upper_tail(double x, double df);
+// Two-sided tail probability of the standard normal, P(|Z| > |z|).
+double normal_two_sided(double z);
+// Two-sided tail probability of Student's t; NaN if undefined.
+double t_two_sided(double t, double df);
 
 }  // namespace demcal::stats

@@ -1,0 +1,45 @@
+// Synthetic measurements from a truth model: the DEM with parameters (effects included) that a
+// calibration config need not declare, run at chosen conditions, with replicate noise
+// y_k = y_true·(1 + σ_rel·z) + σ_abs·z', z, z' ~ N(0, 1) from a stated seed; each record states the
+// uncertainty of its mean, u = √((σ_rel·y_true)² + σ_abs²)/√n, as a lab would.
+#pragma once
+#include <cstdint>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "demcal/calib/campaign.hpp"
+#include "demcal/calib/measurements.hpp"
+#include "demcal/core/parameter_set.hpp"
+
+namespace demcal::calib {
+
+inline constexpr const char* truth_schema = "demcal.truth/1";
+
+struct TruthConditions {
+  std::string test;
+  std::map<std::string, std::vector<double>> grid;  // condition → values (display units); all combinations
+  int replicates = 3;
+};
+
+struct TruthConfig {
+  std::string profile = "quick";
+  std::uint64_t seed = 1;                       // DEM runs
+  std::vector<core::Parameter> parameters;      // the truth, SI
+  std::map<std::string, nlohmann::json> test_configs;
+  std::map<std::string, std::string> units;     // display units of responses and conditions
+  std::vector<TruthConditions> conditions;
+  double relative_noise = 0.0, absolute_noise = 0.0;  // σ_rel [-], σ_abs in the response's display unit
+  std::uint64_t noise_seed = 1;
+};
+
+// Strict parse of {"schema": "demcal.truth/1", "profile", "seed", "parameters": {name: SI value},
+// "tests": {...}, "units": {...}, "conditions": [{"test", "grid": {name: [values]}, "replicates"}],
+// "noise": {"relative", "absolute", "seed"}}; InputErrors name the field.
+TruthConfig truth_config_from_json(const nlohmann::json& j);
+TruthConfig read_truth_config(const std::string& path);
+
+MeasurementData synthesize(const TruthConfig& truth, const BatchRunner& runner);
+
+}  // namespace demcal::calib

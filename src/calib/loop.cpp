@@ -1,0 +1,703 @@
+#include "demcal/calib/loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <set>
+
+#include "demcal/core/error.hpp"
+#include "demcal/core/json_field.hpp"
+#include "demcal/core/quantity.hpp"
+#include "demcal/lab/effects.hpp"
+#include "demcal/lab/lab_materials.hpp"
+#include "demcal/lab/registry.hpp"
+#include "demcal/stats/distributions.hpp"
+#include "demcal/stats/residual_structure.hpp"
+
+namespace demcal::calib {
+
+using core::InputError;
+using nlohmann::json;
+
+namespace {
+
+constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+
+FreeParameter free_parameter_from(const json& j, const std::string& field) {
+  core::check_keys(j, field, {"name", "low", "high", "start"});
+  FreeParameter f;
+  f.name = core::required_text(j, "name", field);
+  f.low = core::required_number(j, "low", field);
+  f.high = core::required_number(j, "high", field);
+  if (!(f.low < f.high)) throw InputError(field, fmt::format("low {} must be below high {}", f.low, f.high));
+  core::make_parameter(f.name, f.low, field + ".low");
+  core::make_parameter(f.name, f.high, field + ".high");
+  f.start = j.contains("start") ? core::required_number(j, "start", field) : 0.5 * (f.low + f.high);
+  core::require_in_range(field + ".start", f.start, f.low, f.high);
+  return f;
+}
+
+bool is_environment_condition(const std::string& name) {
+  for (const auto& k : core::quantity_kinds())
+    if (k.name == name) return true;
+  return false;
+}
+
+// The test's config with the condition set, or nullopt when the test has no such key.
+std::optional<json> config_with(const LoopConfig& config, const std::string& test, const std::string& name, double si) {
+  json cfg = config.test_configs.count(test) ? config.test_configs.at(test) : json::object();
+  cfg[name] = name.find("_deg") != std::string::npos ? si * 180 / std::numbers::pi : si;
+  try {
+    lab::make_virtual_test(test, cfg);
+  } catch (const InputError& e) {
+    const std::string f = e.field();
+    if (f.size() >= name.size() && f.compare(f.size() - name.size(), name.size(), name) == 0 &&
+        std::string(e.what()).find("unknown key") != std::string::npos)
+      return std::nullopt;
+    throw;
+  }
+  return cfg;
+}
+
+// ------------------------------------------------------------------------------------ the problem
+
+struct Problem {
+  const LoopConfig& config;
+  const MeasurementData& data;
+  const BatchRunner& runner;
+  std::vector<std::size_t> group_of;             // record → group (distinct test + conditions)
+  std::vector<std::size_t> group_record;         // group → a representative record
+  std::vector<std::string> response_of;          // record → response name
+  std::vector<std::string> tests;                // distinct tests in record order
+  int evaluations = 0;
+
+  Problem(const LoopConfig& c, const MeasurementData& d, const BatchRunner& r) : config(c), data(d), runner(r) {
+    std::map<std::string, std::size_t> key_to_group;
+    for (std::size_t i = 0; i < d.records.size(); ++i) {
+      const auto& rec = d.records[i];
+      if (std::find(tests.begin(), tests.end(), rec.test) == tests.end()) tests.push_back(rec.test);
+      const std::string key = json{{"t", rec.test}, {"c", rec.conditions}}.dump();
+      auto [it, fresh] = key_to_group.emplace(key, group_record.size());
+      if (fresh) group_record.push_back(i);
+      group_of.push_back(it->second);
+      const auto t = lab::make_virtual_test(rec.test, c.test_configs.count(rec.test) ? c.test_configs.at(rec.test) : json::object());
+      const auto responses = t->responses();
+      const std::string resp = rec.response.empty() ? responses.front() : rec.response;
+      if (std::find(responses.begin(), responses.end(), resp) == responses.end())
+        throw InputError(fmt::format("records[{}].response", i), fmt::format("test '{}' has no response '{}'", rec.test, resp));
+      response_of.push_back(resp);
+    }
+  }
+
+  core::ParameterSet params_at(const std::vector<FreeParameter>& free, const std::vector<double>& theta) const {
+    core::ParameterSet p;
+    for (const auto& f : config.fixed) p.set(f);
+    for (std::size_t j = 0; j < free.size(); ++j) p.set(core::make_parameter(free[j].name, theta[j], "parameters." + free[j].name));
+    return p;
+  }
+
+  // Predictions of every record whose group is in `groups` (others NaN).
+  std::vector<double> predict(const std::vector<FreeParameter>& free, const std::vector<double>& theta,
+                              const std::vector<std::size_t>& groups) {
+    const core::ParameterSet p = params_at(free, theta);
+    std::vector<RunRequest> reqs;
+    for (std::size_t g : groups) reqs.push_back(record_request(config, data.records[group_record[g]], p));
+    const auto out = runner(reqs);
+    ++evaluations;
+    std::vector<double> y(data.records.size(), nan);
+    for (std::size_t i = 0; i < data.records.size(); ++i) {
+      const auto it = std::find(groups.begin(), groups.end(), group_of[i]);
+      if (it != groups.end()) y[i] = out[static_cast<std::size_t>(it - groups.begin())].value(response_of[i]);
+    }
+    return y;
+  }
+
+  std::vector<std::size_t> all_groups() const {
+    std::vector<std::size_t> g(group_record.size());
+    for (std::size_t k = 0; k < g.size(); ++k) g[k] = k;
+    return g;
+  }
+
+  double chi2(const std::vector<double>& y) const {
+    double s = 0;
+    for (std::size_t i = 0; i < y.size(); ++i)
+      if (!std::isnan(y[i])) s += std::pow((data.records[i].value - y[i]) / data.records[i].uncertainty, 2);
+    return s;
+  }
+
+  // Standardized residuals of the records in `groups` (others skipped), in record order.
+  Eigen::VectorXd residuals(const std::vector<double>& y) const {
+    std::vector<double> r;
+    for (std::size_t i = 0; i < y.size(); ++i)
+      if (!std::isnan(y[i])) r.push_back((data.records[i].value - y[i]) / data.records[i].uncertainty);
+    return Eigen::Map<const Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
+  }
+
+  // Least squares over the box by Levenberg–Marquardt in coded units u ∈ [0, 1]^k, with a forward-
+  // difference Jacobian (k model evaluations per iteration) and steps clipped to the box: the
+  // problem is a sum of squares of smooth responses, which Gauss–Newton solves in a few iterations
+  // where a derivative-free method spends its budget crawling along the valley between correlated
+  // parameters (restitution and an effect that also removes energy). Returns θ (SI).
+  std::vector<double> fit(const std::vector<FreeParameter>& free, const std::vector<double>& start,
+                          const std::vector<std::size_t>& groups, int max_evals) {
+    const std::size_t k = free.size();
+    if (k == 0) return {};
+    auto theta_of = [&](const Eigen::VectorXd& u) {
+      std::vector<double> t(k);
+      for (std::size_t j = 0; j < k; ++j) t[j] = free[j].low + std::clamp(u(static_cast<Eigen::Index>(j)), 0.0, 1.0) * (free[j].high - free[j].low);
+      return t;
+    };
+    Eigen::VectorXd u(static_cast<Eigen::Index>(k));
+    for (std::size_t j = 0; j < k; ++j) u(static_cast<Eigen::Index>(j)) = std::clamp((start[j] - free[j].low) / (free[j].high - free[j].low), 0.0, 1.0);
+    int evals = 0;
+    auto eval = [&](const Eigen::VectorXd& x) {
+      ++evals;
+      return residuals(predict(free, theta_of(x), groups));
+    };
+    Eigen::VectorXd r = eval(u);
+    double chi2 = r.squaredNorm(), lambda = 1e-3;
+    // 2 % of each range: a DEM response is smooth only above the scale of its time discretization
+    // (the phase of an impact within a step moves the rebound by ~0.1 %), so a finer difference
+    // would differentiate that noise.
+    constexpr double h = 0.02;
+    while (evals + static_cast<int>(k) + 1 <= max_evals) {
+      Eigen::MatrixXd J(r.size(), static_cast<Eigen::Index>(k));
+      for (std::size_t j = 0; j < k; ++j) {
+        Eigen::VectorXd x = u;
+        const Eigen::Index jj = static_cast<Eigen::Index>(j);
+        const double step = x(jj) + h <= 1.0 ? h : -h;  // stay inside the box
+        x(jj) += step;
+        J.col(jj) = (eval(x) - r) / step;
+      }
+      const Eigen::MatrixXd A = J.transpose() * J;
+      const Eigen::VectorXd g = J.transpose() * r;
+      bool improved = false;
+      while (evals < max_evals && lambda < 1e10) {
+        Eigen::MatrixXd M = A;
+        M.diagonal() += lambda * (A.diagonal().array() + 1e-12).matrix();
+        const Eigen::VectorXd x = (u - M.ldlt().solve(g)).cwiseMax(0.0).cwiseMin(1.0);
+        if ((x - u).norm() < 1e-7) break;
+        const Eigen::VectorXd rx = eval(x);
+        const double cx = rx.squaredNorm();
+        if (cx < chi2) {
+          improved = (chi2 - cx) > 1e-9 * chi2 && (x - u).norm() > 1e-6;
+          u = x, r = rx, chi2 = cx;
+          lambda = std::max(1e-7, lambda / 3);
+          break;
+        }
+        lambda *= 4;
+      }
+      if (!improved) break;
+    }
+    return theta_of(u);
+  }
+};
+
+void analyse(Problem& pr, ModelFit& m, double alpha) {
+  const auto& recs = pr.data.records;
+  const std::size_t n = recs.size();
+  m.n = static_cast<int>(n);
+  m.k = static_cast<int>(m.free.size());
+  m.residual.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i) m.residual[i] = (recs[i].value - m.predicted[i]) / recs[i].uncertainty;
+  m.chi2 = pr.chi2(m.predicted);
+  m.aic = m.chi2 + 2.0 * m.k;
+  m.bic = m.chi2 + m.k * std::log(static_cast<double>(n));
+  const double dof = static_cast<double>(m.n - m.k);
+  m.chi2_p = dof > 0 ? stats::chi2_upper_tail(m.chi2, dof) : nan;
+  // Lack of fit against replicates, when every record has them.
+  bool all_reps = true;
+  double ss_pe = 0, ss_lof = 0, df_pe = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (recs[i].replicates.size() < 2) all_reps = false;
+    for (double y : recs[i].replicates) ss_pe += std::pow(y - recs[i].value, 2);
+    df_pe += static_cast<double>(recs[i].replicates.size()) - 1;
+    ss_lof += static_cast<double>(recs[i].replicates.size()) * std::pow(recs[i].value - m.predicted[i], 2);
+  }
+  if (all_reps && dof > 0 && df_pe > 0 && ss_pe > 0) {
+    m.lof_f = (ss_lof / dof) / (ss_pe / df_pe);
+    m.lof_p = stats::f_upper_tail(m.lof_f, dof, df_pe);
+  }
+  // Structure.
+  m.structure.clear();
+  std::vector<double> ps;
+  for (const auto& test : pr.tests) {
+    std::vector<std::size_t> idx;
+    for (std::size_t i = 0; i < n; ++i)
+      if (recs[i].test == test) idx.push_back(i);
+    Eigen::VectorXd r(static_cast<Eigen::Index>(idx.size())), yhat(r.size());
+    for (std::size_t a = 0; a < idx.size(); ++a) r(static_cast<Eigen::Index>(a)) = m.residual[idx[a]], yhat(static_cast<Eigen::Index>(a)) = m.predicted[idx[a]];
+    std::vector<std::pair<std::string, Eigen::VectorXd>> covariates;
+    for (const auto& [name, v] : recs[idx.front()].conditions) {
+      Eigen::VectorXd x(r.size());
+      for (std::size_t a = 0; a < idx.size(); ++a) x(static_cast<Eigen::Index>(a)) = recs[idx[a]].conditions.at(name);
+      covariates.emplace_back(name, x);
+    }
+    covariates.emplace_back("prediction", yhat);
+    for (const auto& [name, x] : covariates) {
+      const stats::TermTest lt = stats::linear_trend(x, r, 1.0);
+      if (!std::isnan(lt.p)) m.structure.push_back({test, name, "trend", lt.estimate, lt.statistic, lt.p, 1, false});
+      if (name == "prediction") continue;  // curvature against the prediction repeats the condition's
+      const stats::TermTest ct = stats::curvature(x, r, 1.0);
+      if (!std::isnan(ct.p)) m.structure.push_back({test, name, "curvature", ct.estimate, ct.statistic, ct.p, 1, false});
+    }
+  }
+  if (pr.tests.size() >= 2) {
+    std::vector<int> grp;
+    Eigen::VectorXd r(static_cast<Eigen::Index>(n));
+    for (std::size_t i = 0; i < n; ++i) {
+      grp.push_back(static_cast<int>(std::find(pr.tests.begin(), pr.tests.end(), recs[i].test) - pr.tests.begin()));
+      r(static_cast<Eigen::Index>(i)) = m.residual[i];
+    }
+    const stats::TermTest g = stats::group_difference(grp, r, 1.0);
+    if (!std::isnan(g.p)) m.structure.push_back({"all", "test", "between tests", g.estimate, g.statistic, g.p, 1, false});
+  }
+  for (const auto& s : m.structure) ps.push_back(s.p);
+  const auto adj = stats::holm_adjust(ps);
+  bool any = false;
+  for (std::size_t s = 0; s < m.structure.size(); ++s) {
+    m.structure[s].p_adjusted = adj[s];
+    m.structure[s].significant = adj[s] < alpha;
+    any = any || m.structure[s].significant;
+  }
+  const bool chi2_ok = std::isnan(m.chi2_p) || m.chi2_p >= alpha;
+  const bool lof_ok = m.lof_p < 0 || m.lof_p >= alpha;
+  m.consistent_with_noise = chi2_ok && lof_ok && !any;
+}
+
+// Fit, uncertainty (from the Jacobian of the standardized residuals), residual analysis.
+ModelFit fit_model(Problem& pr, std::vector<FreeParameter> free, std::vector<std::string> effects, std::vector<double> start) {
+  ModelFit m;
+  m.free = std::move(free);
+  m.effects = std::move(effects);
+  const int before = pr.evaluations;
+  const auto all = pr.all_groups();
+  m.estimate = pr.fit(m.free, start, all, pr.config.max_evaluations);
+  m.predicted = pr.predict(m.free, m.estimate, all);
+  const std::size_t k = m.free.size(), n = pr.data.records.size();
+  Eigen::MatrixXd J(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(k));
+  for (std::size_t j = 0; j < k; ++j) {
+    const double h = 0.02 * (m.free[j].high - m.free[j].low);
+    std::vector<double> up = m.estimate, dn = m.estimate;
+    up[j] = std::min(m.free[j].high, up[j] + h);
+    dn[j] = std::max(m.free[j].low, dn[j] - h);
+    const auto yu = pr.predict(m.free, up, all), yd = pr.predict(m.free, dn, all);
+    for (std::size_t i = 0; i < n; ++i)
+      J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = -(yu[i] - yd[i]) / (up[j] - dn[j]) / pr.data.records[i].uncertainty;
+  }
+  m.standard_error.assign(k, nan);
+  if (k > 0) {
+    const Eigen::MatrixXd JtJ = J.transpose() * J;
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(JtJ);
+    if (lu.isInvertible()) {
+      const Eigen::MatrixXd cov = lu.inverse();
+      for (std::size_t j = 0; j < k; ++j) m.standard_error[j] = std::sqrt(std::max(0.0, cov(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(j))));
+    }
+  }
+  analyse(pr, m, pr.config.alpha);
+  m.evaluations = pr.evaluations - before;
+  return m;
+}
+
+// Leave one condition (group) out: refit on the rest from the full estimate, predict the group.
+void heldout(Problem& pr, ModelFit& m) {
+  const std::size_t groups = pr.group_record.size(), n = pr.data.records.size();
+  m.heldout_predicted.assign(n, nan);
+  m.heldout_residual.assign(n, nan);
+  m.heldout_chi2 = 0;
+  if (groups < 2) return;
+  for (std::size_t g = 0; g < groups; ++g) {
+    std::vector<std::size_t> rest;
+    for (std::size_t h = 0; h < groups; ++h)
+      if (h != g) rest.push_back(h);
+    const auto theta = pr.fit(m.free, m.estimate, rest, pr.config.heldout_evaluations);
+    const auto y = pr.predict(m.free, theta, {g});
+    for (std::size_t i = 0; i < n; ++i)
+      if (pr.group_of[i] == g) {
+        m.heldout_predicted[i] = y[i];
+        m.heldout_residual[i] = (pr.data.records[i].value - y[i]) / pr.data.records[i].uncertainty;
+        m.heldout_chi2 += m.heldout_residual[i] * m.heldout_residual[i];
+      }
+  }
+}
+
+const StructureFinding* strongest(const ModelFit& m) {
+  const StructureFinding* best = nullptr;
+  for (const auto& s : m.structure)
+    if (s.significant && (!best || s.p < best->p)) best = &s;
+  return best;
+}
+
+// ------------------------------------------------------------------------------------ reporting
+
+std::string g4(double v) { return std::isnan(v) ? "-" : fmt::format("{:.4g}", v); }
+std::string pval(double p) { return std::isnan(p) ? "-" : p < 1e-4 ? "<0.0001" : fmt::format("{:.4f}", p); }
+
+struct ErrorMetrics {
+  std::map<std::string, double> rmse;  // per test, display units
+  double max_relative = 0, chi2_per_point = 0;
+};
+
+ErrorMetrics metrics(const MeasurementData& d, const std::vector<double>& y, const std::vector<std::string>& response_of) {
+  ErrorMetrics e;
+  std::map<std::string, std::pair<double, int>> acc;
+  int n = 0;
+  for (std::size_t i = 0; i < d.records.size(); ++i) {
+    if (std::isnan(y[i])) continue;
+    const auto& r = d.records[i];
+    const double f = per_si(d, response_of[i]);
+    acc[r.test].first += std::pow((r.value - y[i]) * f, 2);
+    acc[r.test].second += 1;
+    e.max_relative = std::max(e.max_relative, std::abs(r.value - y[i]) / std::abs(r.value));
+    e.chi2_per_point += std::pow((r.value - y[i]) / r.uncertainty, 2);
+    ++n;
+  }
+  for (const auto& [t, a] : acc) e.rmse[t] = std::sqrt(a.first / a.second);
+  if (n > 0) e.chi2_per_point /= n;
+  return e;
+}
+
+json fit_json(const Problem& pr, const ModelFit& m) {
+  json j{{"effects", m.effects}, {"chi2", m.chi2}, {"n", m.n}, {"k", m.k}, {"aic", m.aic}, {"bic", m.bic},
+         {"chi2_p", std::isnan(m.chi2_p) ? json(nullptr) : json(m.chi2_p)}, {"heldout_chi2", m.heldout_chi2},
+         {"consistent_with_noise", m.consistent_with_noise}, {"parameters", json::array()}, {"records", json::array()},
+         {"structure", json::array()}};
+  for (std::size_t j2 = 0; j2 < m.free.size(); ++j2)
+    j["parameters"].push_back({{"name", m.free[j2].name}, {"value", m.estimate[j2]},
+                               {"standard_error", std::isnan(m.standard_error[j2]) ? json(nullptr) : json(m.standard_error[j2])},
+                               {"low", m.free[j2].low}, {"high", m.free[j2].high}, {"effect", m.free[j2].effect}});
+  for (std::size_t i = 0; i < pr.data.records.size(); ++i) {
+    const auto& r = pr.data.records[i];
+    const double f = per_si(pr.data, pr.response_of[i]);
+    json c = json::object();
+    for (const auto& [name, v] : r.conditions) c[name] = v * per_si(pr.data, name);
+    json rec{{"test", r.test}, {"response", pr.response_of[i]}, {"unit", pr.data.units.count(pr.response_of[i]) ? pr.data.units.at(pr.response_of[i]) : "SI"},
+             {"conditions", c}, {"measured", r.value * f}, {"uncertainty", r.uncertainty * f},
+             {"predicted", m.predicted[i] * f}, {"residual", m.residual[i]}};
+    if (!m.heldout_predicted.empty() && !std::isnan(m.heldout_predicted[i]))
+      rec["heldout_predicted"] = m.heldout_predicted[i] * f, rec["heldout_residual"] = m.heldout_residual[i];
+    j["records"].push_back(rec);
+  }
+  for (const auto& s : m.structure)
+    j["structure"].push_back({{"test", s.test}, {"covariate", s.covariate}, {"kind", s.kind}, {"estimate", s.estimate},
+                              {"statistic", s.statistic}, {"p", s.p}, {"p_adjusted", s.p_adjusted}, {"significant", s.significant}});
+  return j;
+}
+
+core::ReportSection round_section(const Problem& pr, const LoopRound& round, std::size_t index) {
+  const ModelFit& m = round.model;
+  core::ReportSection s;
+  s.title = fmt::format("Round {}: model {}", index + 1, m.effects.empty() ? "as declared" : "+ " + fmt::format("{}", fmt::join(m.effects, " + ")));
+  core::ReportTable pt{"Fitted parameters (standard error from the Jacobian of the standardized residuals)",
+                       {"parameter", "value", "standard error", "range", "effect"}, {}};
+  for (std::size_t j = 0; j < m.free.size(); ++j)
+    pt.rows.push_back({m.free[j].name, g4(m.estimate[j]), g4(m.standard_error[j]), fmt::format("[{}, {}]", m.free[j].low, m.free[j].high),
+                       m.free[j].effect.empty() ? "declared" : m.free[j].effect});
+  core::ReportTable mt{"Misfit", {"chi2", "n", "k", "chi2/dof", "p (chi2)", "lack of fit F", "p (LOF)", "AIC", "BIC", "held-out chi2/n"}, {}};
+  const double dof = m.n - m.k;
+  mt.rows.push_back({g4(m.chi2), std::to_string(m.n), std::to_string(m.k), dof > 0 ? g4(m.chi2 / dof) : "-", pval(m.chi2_p),
+                     m.lof_p < 0 ? "-" : g4(m.lof_f), m.lof_p < 0 ? "-" : pval(m.lof_p), g4(m.aic), g4(m.bic),
+                     m.heldout_residual.empty() ? "-" : g4(m.heldout_chi2 / m.n)});
+  core::ReportTable st{"Structure of the residuals (Holm-corrected over all tests made)",
+                       {"test", "covariate", "kind", "estimate", "statistic", "p", "p (Holm)", "significant"}, {}};
+  for (const auto& f : m.structure)
+    st.rows.push_back({f.test, f.covariate, f.kind, g4(f.estimate), g4(f.statistic), pval(f.p), pval(f.p_adjusted), f.significant ? "YES" : "no"});
+  s.tables = {pt, mt, st};
+  if (!round.candidates.empty()) {
+    core::ReportTable ct{"Candidate effects", {"effect", "chi2", "dAIC", "dBIC", "LR p", "removes the structure", "held-out chi2 ratio", "verdict"}, {}};
+    for (const auto& c : round.candidates)
+      ct.rows.push_back({c.effect, g4(c.fit.chi2), g4(c.delta_aic), g4(c.delta_bic), pval(c.lr_p), c.explains ? "yes" : "no",
+                         c.heldout_ratio < 0 ? "-" : g4(c.heldout_ratio), c.verdict});
+    s.tables.push_back(ct);
+  }
+  (void)pr;
+  return s;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------ config
+
+LoopConfig loop_config_from_json(const json& j) {
+  core::check_keys(j, "", {"schema", "name", "profile", "seed", "fixed", "tests", "calibrate", "candidates", "alpha",
+                           "min_aic_gain", "max_heldout_ratio", "max_effects", "max_evaluations", "heldout_evaluations", "jobs", "notes"});
+  if (core::required_text(j, "schema", "loop") != loop_schema) throw InputError("schema", fmt::format("must be \"{}\"", loop_schema));
+  LoopConfig c;
+  c.canonical_text = j.dump();
+  c.name = j.contains("name") ? core::required_text(j, "name", "loop") : "loop";
+  if (j.contains("profile")) {
+    c.profile = core::required_text(j, "profile", "loop");
+    lab::RunOptions o;
+    o.profile = c.profile;
+    o.validate();
+  }
+  if (j.contains("seed")) c.seed = core::get_as<std::uint64_t>(j["seed"], "seed");
+  if (j.contains("fixed")) {
+    if (!j["fixed"].is_object()) throw InputError("fixed", "must be an object of name: value");
+    for (const auto& [name, v] : j["fixed"].items()) {
+      if (!v.is_number()) throw InputError("fixed." + name, "must be a number (SI)");
+      c.fixed.push_back(core::make_parameter(name, v.get<double>(), "fixed." + name));
+      c.fixed.back().source = "fixed";
+    }
+  }
+  if (j.contains("tests")) {
+    if (!j["tests"].is_object()) throw InputError("tests", "must be an object of test name: config");
+    for (const auto& [name, cfg] : j["tests"].items()) {
+      lab::make_virtual_test(name, cfg);  // validates the name and the config
+      c.test_configs[name] = cfg;
+    }
+  }
+  if (!j.contains("calibrate") || !j["calibrate"].is_array() || j["calibrate"].empty())
+    throw InputError("calibrate", "is required: a non-empty array of {name, low, high[, start]}");
+  for (std::size_t k = 0; k < j["calibrate"].size(); ++k)
+    c.calibrate.push_back(free_parameter_from(j["calibrate"][k], fmt::format("calibrate[{}]", k)));
+  if (j.contains("candidates")) {
+    if (!j["candidates"].is_array()) throw InputError("candidates", "must be an array of effect names");
+    for (std::size_t k = 0; k < j["candidates"].size(); ++k) {
+      const std::string f = fmt::format("candidates[{}]", k);
+      const std::string e = core::get_as<std::string>(j["candidates"][k], f);
+      lab::find_effect(e, f);
+      c.candidates.push_back(e);
+    }
+  } else {
+    for (const auto& e : lab::effect_library()) c.candidates.push_back(e.name);
+  }
+  auto num = [&](const char* key, double& target, double lo, double hi) {
+    if (!j.contains(key)) return;
+    target = core::required_number(j, key, "loop");
+    core::require_in_range(key, target, lo, hi);
+  };
+  auto integer = [&](const char* key, int& target, long long lo, long long hi) {
+    if (!j.contains(key)) return;
+    const long long v = core::get_as<long long>(j[key], key);
+    core::require_in_range(key, v, lo, hi);
+    target = static_cast<int>(v);
+  };
+  num("alpha", c.alpha, 1e-6, 0.5);
+  num("min_aic_gain", c.min_aic_gain, 0, 1e6);
+  num("max_heldout_ratio", c.max_heldout_ratio, 0.01, 1);
+  integer("max_effects", c.max_effects, 0, 10);
+  integer("max_evaluations", c.max_evaluations, 5, 100000);
+  integer("heldout_evaluations", c.heldout_evaluations, 3, 100000);
+  integer("jobs", c.jobs, 1, 256);
+  for (const auto& f : c.calibrate)
+    for (const auto& p : c.fixed)
+      if (p.name == f.name) throw InputError("fixed." + p.name, "is also in calibrate; a parameter is either fixed or calibrated");
+  return c;
+}
+
+LoopConfig read_loop_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError("config", "cannot open " + path);
+  json j;
+  try {
+    in >> j;
+  } catch (const json::exception& e) {
+    throw InputError("config", fmt::format("{} is not valid JSON: {}", path, e.what()));
+  }
+  return loop_config_from_json(j);
+}
+
+RunRequest record_request(const LoopConfig& config, const MeasurementRecord& record, const core::ParameterSet& params) {
+  RunRequest r;
+  r.test = record.test;
+  r.config = config.test_configs.count(record.test) ? config.test_configs.at(record.test) : json::object();
+  r.params = params;
+  for (const auto& [name, v] : record.conditions) {
+    if (is_environment_condition(name)) {
+      r.params.set(core::make_parameter(std::string(lab::environment_scope) + "." + name, v, "conditions." + name));
+    } else if (auto cfg = config_with(config, record.test, name, v)) {
+      r.config[name] = (*cfg)[name];
+    }
+  }
+  r.options.profile = config.profile;
+  r.options.seed = config.seed;
+  return r;
+}
+
+std::vector<std::string> unmodelled_conditions(const LoopConfig& config, const std::string& test, const std::vector<std::string>& names) {
+  std::vector<std::string> out;
+  for (const auto& n : names)
+    if (!is_environment_condition(n) && !config_with(config, test, n, 1.0)) out.push_back(n);
+  return out;
+}
+
+// ------------------------------------------------------------------------------------ the loop
+
+LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const BatchRunner& runner,
+                    const std::function<void(const std::string&)>& progress) {
+  auto say = [&](const std::string& m) {
+    if (progress) progress(m);
+  };
+  Problem pr(config, data, runner);
+  for (const auto& test : pr.tests) {
+    std::vector<std::string> names;
+    for (const auto& r : data.records)
+      if (r.test == test) {
+        for (const auto& [k, v] : r.conditions) names.push_back(k);
+        break;
+      }
+    for (const auto& u : unmodelled_conditions(config, test, names))
+      say(fmt::format("condition '{}' of test '{}' is not in the model: recorded, and its residual trend tested", u, test));
+  }
+  LoopResult result;
+  std::vector<double> start;
+  for (const auto& f : config.calibrate) start.push_back(f.start);
+  say(fmt::format("fitting the declared model ({} parameters) to {} records", config.calibrate.size(), data.records.size()));
+  ModelFit current = fit_model(pr, config.calibrate, {}, start);
+  heldout(pr, current);
+  const ModelFit first = current;
+  for (;;) {
+    LoopRound round;
+    round.model = current;
+    say(fmt::format("model {}: chi2/dof {:.3g}, {} significant structure(s)", current.effects.empty() ? "as declared" : fmt::format("{}", fmt::join(current.effects, "+")),
+                    current.chi2 / std::max(1, current.n - current.k),
+                    std::count_if(current.structure.begin(), current.structure.end(), [](const auto& s) { return s.significant; })));
+    if (current.consistent_with_noise) {
+      result.ended_because = "residuals consistent with noise";
+      result.rounds.push_back(round);
+      break;
+    }
+    if (static_cast<int>(current.effects.size()) >= config.max_effects) {
+      result.ended_because = "the model already has max_effects effects";
+      result.rounds.push_back(round);
+      break;
+    }
+    const StructureFinding* flagged = strongest(current);
+    int best = -1;
+    for (const auto& name : config.candidates) {
+      if (std::find(current.effects.begin(), current.effects.end(), name) != current.effects.end()) continue;
+      const lab::Effect& eff = lab::find_effect(name, "candidates");
+      bool clash = false;
+      std::vector<FreeParameter> free = current.free;
+      std::vector<double> st = current.estimate;
+      for (const auto& p : eff.parameters) {
+        for (const auto& f : free) clash = clash || f.name == p.name || lab::swapped_pair_name(f.name) == p.name;
+        for (const auto& f : config.fixed) clash = clash || f.name == p.name || lab::swapped_pair_name(f.name) == p.name;
+        free.push_back({p.name, p.low, p.high, p.start, eff.name});
+        st.push_back(p.start);
+      }
+      if (clash) continue;  // the declared model already has this mechanism's parameter
+      say(fmt::format("trying effect {}", name));
+      CandidateScore c;
+      c.effect = name;
+      auto effects = current.effects;
+      effects.push_back(name);
+      c.fit = fit_model(pr, free, effects, st);
+      c.delta_aic = c.fit.aic - current.aic;
+      c.delta_bic = c.fit.bic - current.bic;
+      c.lr_p = stats::chi2_upper_tail(std::max(0.0, current.chi2 - c.fit.chi2), static_cast<double>(eff.parameters.size()));
+      c.explains = true;
+      if (flagged)
+        for (const auto& s : c.fit.structure)
+          if (s.test == flagged->test && s.covariate == flagged->covariate && s.kind == flagged->kind) c.explains = !s.significant;
+      const bool scores = c.delta_aic <= -config.min_aic_gain && c.delta_bic < 0 && c.lr_p < config.alpha;
+      if (scores && c.explains) {
+        heldout(pr, c.fit);
+        c.heldout_ratio = current.heldout_chi2 > 0 ? c.fit.heldout_chi2 / current.heldout_chi2 : 1;
+      }
+      if (!scores) c.verdict = fmt::format("rejected: dAIC {:.3g} (needs <= -{}), LR p {}", c.delta_aic, config.min_aic_gain, pval(c.lr_p));
+      else if (!c.explains) c.verdict = fmt::format("rejected: leaves the {} of {} against {}", flagged->kind, flagged->test, flagged->covariate);
+      else if (c.heldout_ratio > config.max_heldout_ratio) c.verdict = fmt::format("rejected: held-out chi2 ratio {:.3g} > {}", c.heldout_ratio, config.max_heldout_ratio);
+      else c.verdict = "passes";
+      round.candidates.push_back(std::move(c));
+      const auto& last = round.candidates.back();
+      if (last.verdict == "passes" && (best < 0 || last.fit.aic < round.candidates[static_cast<std::size_t>(best)].fit.aic))
+        best = static_cast<int>(round.candidates.size()) - 1;
+    }
+    if (best < 0) {
+      result.ended_because = "no candidate effect explains the structure";
+      result.rounds.push_back(round);
+      break;
+    }
+    auto& chosen = round.candidates[static_cast<std::size_t>(best)];
+    chosen.adopted = true;
+    chosen.verdict = "ADOPTED (lowest AIC of those that pass)";
+    current = chosen.fit;
+    say(fmt::format("adopted effect {}", chosen.effect));
+    result.rounds.push_back(round);
+  }
+  result.final_model = current;
+
+  // Parameter set: the fixed inputs, the fitted parameters with their standard errors, provenance.
+  core::ParameterSet& ps = result.parameters;
+  for (const auto& f : config.fixed) ps.set(f);
+  for (std::size_t j = 0; j < current.free.size(); ++j) {
+    core::Parameter p = core::make_parameter(current.free[j].name, current.estimate[j], "parameters");
+    p.source = "calibrated";
+    p.stage = current.free[j].effect.empty() ? "closing the loop: least squares to the measurements"
+                                             : "closing the loop: effect " + current.free[j].effect;
+    p.low = current.free[j].low;
+    p.high = current.free[j].high;
+    if (!std::isnan(current.standard_error[j])) p.uncertainty = current.standard_error[j];
+    ps.set(p);
+  }
+  ps.provenance.config_hash = core::content_hash(config.canonical_text);
+  ps.provenance.seeds = {config.seed};
+  ps.provenance.inputs = {data.source};
+  ps.provenance.notes = fmt::format("demcal loop: effects {}; ended because {}", current.effects.empty() ? "none" : fmt::format("{}", fmt::join(current.effects, ", ")),
+                                    result.ended_because);
+
+  // Report.
+  core::Report& rep = result.report;
+  rep.title = "Closing the loop: " + config.name;
+  core::ReportSection intro;
+  intro.title = "Data and model";
+  intro.notes.push_back(fmt::format("{} records of {} condition(s) from {}; tests: {}; profile {}, seed {}.", data.records.size(),
+                                    pr.group_record.size(), data.source, fmt::join(pr.tests, ", "), config.profile, config.seed));
+  intro.notes.push_back(fmt::format("Candidate effects: {}. Adoption: dAIC <= -{}, dBIC < 0, likelihood-ratio p < {}, the strongest flagged "
+                                    "structure no longer significant, held-out chi2 at most {} of the current model's.",
+                                    fmt::join(config.candidates, ", "), config.min_aic_gain, config.alpha, config.max_heldout_ratio));
+  rep.sections.push_back(intro);
+  for (std::size_t k = 0; k < result.rounds.size(); ++k) rep.sections.push_back(round_section(pr, result.rounds[k], k));
+  const ErrorMetrics b_in = metrics(data, first.predicted, pr.response_of), a_in = metrics(data, current.predicted, pr.response_of);
+  const ErrorMetrics b_out = metrics(data, first.heldout_predicted, pr.response_of), a_out = metrics(data, current.heldout_predicted, pr.response_of);
+  core::ReportSection ba;
+  ba.title = "Error before and after";
+  core::ReportTable t{"Declared model vs final model", {"metric", "before", "after"}, {}};
+  for (const auto& [test, v] : b_in.rmse) {
+    std::string unit = "SI";
+    for (std::size_t i = 0; i < data.records.size(); ++i)
+      if (data.records[i].test == test && data.units.count(pr.response_of[i])) unit = data.units.at(pr.response_of[i]);
+    t.rows.push_back({fmt::format("RMSE {} in-sample ({})", test, unit), g4(v), g4(a_in.rmse.at(test))});
+    if (b_out.rmse.count(test) && a_out.rmse.count(test))
+      t.rows.push_back({fmt::format("RMSE {} held-out ({})", test, unit), g4(b_out.rmse.at(test)), g4(a_out.rmse.at(test))});
+  }
+  t.rows.push_back({"max relative error in-sample", g4(b_in.max_relative), g4(a_in.max_relative)});
+  t.rows.push_back({"max relative error held-out", g4(b_out.max_relative), g4(a_out.max_relative)});
+  t.rows.push_back({"chi2/dof in-sample", g4(first.chi2 / std::max(1, first.n - first.k)), g4(current.chi2 / std::max(1, current.n - current.k))});
+  t.rows.push_back({"chi2/n held-out", g4(b_out.chi2_per_point), g4(a_out.chi2_per_point)});
+  ba.tables.push_back(t);
+  ba.notes.push_back("The loop ended because: " + result.ended_because + ".");
+  if (result.ended_because != "residuals consistent with noise")
+    for (const auto& s : current.structure)
+      if (s.significant)
+        ba.notes.push_back(fmt::format("Unexplained structure: {} of the {} residuals against {} (p {} after Holm).", s.kind, s.test, s.covariate, pval(s.p_adjusted)));
+  rep.sections.push_back(ba);
+
+  json& sm = result.summary;
+  sm["ended_because"] = result.ended_because;
+  sm["effects"] = current.effects;
+  sm["rounds"] = json::array();
+  for (const auto& r : result.rounds) {
+    json rj{{"model", fit_json(pr, r.model)}, {"candidates", json::array()}};
+    for (const auto& c : r.candidates)
+      rj["candidates"].push_back({{"effect", c.effect}, {"fit", fit_json(pr, c.fit)}, {"chi2", c.fit.chi2}, {"aic", c.fit.aic}, {"bic", c.fit.bic}, {"delta_aic", c.delta_aic},
+                                  {"delta_bic", c.delta_bic}, {"lr_p", c.lr_p}, {"explains", c.explains},
+                                  {"heldout_ratio", c.heldout_ratio}, {"adopted", c.adopted}, {"verdict", c.verdict}});
+    sm["rounds"].push_back(rj);
+  }
+  sm["before"] = fit_json(pr, first);
+  sm["after"] = fit_json(pr, current);
+  sm["metrics"] = {{"before", {{"rmse", b_in.rmse}, {"max_relative", b_in.max_relative}, {"chi2_dof", first.chi2 / std::max(1, first.n - first.k)},
+                               {"heldout_rmse", b_out.rmse}, {"heldout_max_relative", b_out.max_relative}, {"heldout_chi2_n", b_out.chi2_per_point}}},
+                   {"after", {{"rmse", a_in.rmse}, {"max_relative", a_in.max_relative}, {"chi2_dof", current.chi2 / std::max(1, current.n - current.k)},
+                              {"heldout_rmse", a_out.rmse}, {"heldout_max_relative", a_out.max_relative}, {"heldout_chi2_n", a_out.chi2_per_point}}}};
+  sm["model_evaluations"] = pr.evaluations;
+  return result;
+}
+
+}  // namespace demcal::calib

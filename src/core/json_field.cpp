@@ -1,0 +1,48 @@
+#include "demcal/core/json_field.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <utility>
+#include <vector>
+
+namespace demcal::core {
+
+using nlohmann::json;
+
+void check_keys(const json& j, const std::string& field, const std::set<std::string>& allowed) {
+  if (!j.is_object()) throw InputError(field.empty() ? "config" : field, "must be a JSON object");
+  for (const auto& [key, value] : j.items())
+    if (!allowed.count(key)) {
+      std::string known;
+      for (const auto& k : allowed) known += (known.empty() ? "" : ", ") + k;
+      throw InputError(field.empty() ? key : field + "." + key, "unknown key; allowed: " + known);
+    }
+}
+
+double required_number(const json& j, const std::string& key, const std::string& field) {
+  if (!j.contains(key)) throw InputError(field + "." + key, "is required");
+  if (!j.at(key).is_number()) throw InputError(field + "." + key, "must be a number");
+  const double v = j.at(key).get<double>();
+  if (!std::isfinite(v)) throw InputError(field + "." + key, "must be finite");
+  return v;
+}
+
+std::string required_text(const json& j, const std::string& key, const std::string& field) {
+  if (!j.contains(key) || !j.at(key).is_string()) throw InputError(field + "." + key, "is required (a string)");
+  return j.at(key).get<std::string>();
+}
+
+double display_unit_factor(std::string_view unit, const std::string& field) {
+  constexpr double deg = std::numbers::pi / 180;
+  static const std::vector<std::pair<std::string_view, double>> units{
+      {"m", 1},      {"mm", 1e-3},  {"rad", 1},    {"deg", deg}, {"s", 1},     {"m/s", 1},      {"mm/s", 1e-3}, {"rad/s", 1},
+      {"deg/s", deg}, {"kg", 1},    {"g", 1e-3},   {"%", 1e-2},  {"-", 1},     {"J/m^2", 1},    {"Pa", 1}};
+  std::string known;
+  for (const auto& [name, factor] : units) {
+    if (name == unit) return factor;
+    known += (known.empty() ? "" : ", ") + std::string(name);
+  }
+  throw InputError(field, fmt::format("'{}' is not a known unit; allowed: {}", unit, known));
+}
+
+}  // namespace demcal::core
