@@ -46,8 +46,17 @@ endfunction()
 configure_file(include/demcal/core/version.hpp.in
                ${PROJECT_BINARY_DIR}/generated/demcal/core/version.hpp @ONLY)
 
+# The git description of the sources, part of core::build_id() and so of every run-store key.
+set(DEMCAL_GIT_DESCRIPTION_FILE ${PROJECT_BINARY_DIR}/generated/demcal/core/git_description.inc)
+add_custom_target(demcal_git_description
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${DEMCAL_GIT_DESCRIPTION_FILE}
+          -P ${PROJECT_SOURCE_DIR}/cmake/write_build_id.cmake
+  BYPRODUCTS ${DEMCAL_GIT_DESCRIPTION_FILE}
+  COMMENT "git description for core::build_id()")
+
 demcal_module(core  DEPS Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json)
 target_include_directories(demcal_core PUBLIC ${PROJECT_BINARY_DIR}/generated)
+add_dependencies(demcal_core demcal_git_description)
 demcal_module(dem   DEPS demcal_core OpenMP::OpenMP_CXX)
 demcal_module(lab   DEPS demcal_dem)
 demcal_module(stats DEPS demcal_core GSL::gsl)

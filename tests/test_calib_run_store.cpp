@@ -202,7 +202,8 @@ TEST_CASE("run store: put and find round trip exactly, and persist across reopen
   CHECK(rows[0].seed == 7);
   CHECK(rows[0].wall_time == 1.5);
   CHECK(rows[0].finished_at.size() == 24);
-  CHECK(rows[0].demcal_version == std::string(demcal::version));
+  CHECK(rows[0].demcal_version == demcal::core::build_id());
+  CHECK(rows[0].executed_by.empty());
   CHECK(text(rows[0].responses) == text(r));
   CHECK(sql(tmp.path, "PRAGMA journal_mode") == "wal");
 
@@ -256,6 +257,53 @@ TEST_CASE("run store: keys differ in test, config, parameter value, profile and 
   CHECK_THROWS_AS(make_run_key("rebound", config, params(0.1, 0.2), bad_profile), InputError);
 }
 
+TEST_CASE("run store: a run stored by another build of demcal is not reused by this one") {
+  const std::string& this_build = demcal::core::build_id();
+  CHECK(this_build.rfind(std::string(demcal::version) + "+", 0) == 0);
+  CHECK(this_build.size() > std::string(demcal::version).size() + 1);
+  RunOptions o;
+  o.seed = 5;
+  const json config{{"noise", 0.5}};
+  const auto ours = make_run_key("identity", config, params(0.7, 0.2), o);
+  const auto older = make_run_key("identity", config, params(0.7, 0.2), o, "0.1.0+0123abc");
+  CHECK(ours.build == this_build);
+  CHECK(ours.hash != older.hash);
+  CHECK(ours.text.rfind("demcal.run-key/2\n{\"build\":\"" + this_build + "\",", 0) == 0);
+  CHECK_THROWS_AS(make_run_key("identity", config, params(0.7, 0.2), o, ""), InputError);
+
+  TempStorePath tmp;
+  RunStore store(tmp.path);
+  Responses r;
+  r.values.push_back({"y", 0.25, "rad"});
+  REQUIRE(store.put(older, r, 1.0, "rank 1 on node7"));
+  CHECK_FALSE(store.find(ours).has_value());  // a new build reruns instead of trusting an old result
+  REQUIRE(store.find(older).has_value());
+  const auto rows = store.rows();
+  REQUIRE(rows.size() == 1);
+  CHECK(rows[0].demcal_version == "0.1.0+0123abc");
+  CHECK(rows[0].executed_by == "rank 1 on node7");
+}
+
+TEST_CASE("run store: a schema-1 store gains the executed_by column and keeps its rows") {
+  TempStorePath tmp;
+  const auto key = make_run_key("identity", json::object(), params(0.7, 0.2), RunOptions{});
+  Responses r;
+  r.values.push_back({"y", 0.25, "rad"});
+  {
+    RunStore store(tmp.path);
+    store.put(key, r, 1.0);
+  }
+  // What demcal before schema 2 wrote.
+  sql(tmp.path, "ALTER TABLE runs DROP COLUMN executed_by; UPDATE demcal_schema SET version = 1");
+  RunStore reopened(tmp.path);
+  CHECK(sql(tmp.path, "SELECT version FROM demcal_schema") == std::to_string(RunStore::schema_version));
+  REQUIRE(reopened.find(key).has_value());
+  CHECK(reopened.rows().at(0).executed_by.empty());
+  const auto second = make_run_key("identity", json::object(), params(0.8, 0.2), RunOptions{});
+  CHECK(reopened.put(second, r, 1.0, "rank 0 on here"));
+  CHECK(reopened.rows().at(1).executed_by == "rank 0 on here");
+}
+
 TEST_CASE("run store: a file that is not a store, or has a newer schema, is an InputError naming the path") {
   auto expect_rejected = [](const std::string& path, const std::string& words) {
     try {
@@ -280,7 +328,7 @@ TEST_CASE("run store: a file that is not a store, or has a newer schema, is an I
   {
     TempStorePath tmp;
     { RunStore store(tmp.path); }
-    sql(tmp.path, "UPDATE demcal_schema SET version = 2");
+    sql(tmp.path, fmt::format("UPDATE demcal_schema SET version = {}", RunStore::schema_version + 1));
     expect_rejected(tmp.path, "newer");
   }
   {

@@ -22,7 +22,8 @@ using nlohmann::json;
 namespace {
 
 constexpr const char* store_format = "demcal.run-store";
-constexpr const char* key_format = "demcal.run-key/1\n";
+// /2 added the build: keys of /1 (no build) never match a /2 key, so a store of an older demcal is not reused.
+constexpr const char* key_format = "demcal.run-key/2\n";
 // Stamped into the SQLite header (PRAGMA application_id) so tools like `file` can tell the file
 // apart from other SQLite databases; "DmRS" in ASCII.
 constexpr int application_id = 0x446d5253;
@@ -156,10 +157,12 @@ std::string canonical_parameters(const core::ParameterSet& params) {
 }
 
 RunKey make_run_key(const std::string& test, const nlohmann::json& config, const core::ParameterSet& params,
-                    const lab::RunOptions& options) {
+                    const lab::RunOptions& options, const std::string& build) {
   options.validate();
   if (test.empty()) throw InputError("test", "must name a virtual test");
+  if (build.empty()) throw InputError("build", "must name the demcal build (core::build_id())");
   RunKey k;
+  k.build = build;
   k.test = test;
   k.config = dump_strict(config, "config");
   k.parameters = canonical_parameters(params);
@@ -167,8 +170,8 @@ RunKey make_run_key(const std::string& test, const nlohmann::json& config, const
   k.seed = options.seed;
   // Keys in sorted order, so the text is itself canonical JSON after the format line; the format line
   // makes keys of a future canonicalization differ instead of silently matching old rows.
-  k.text = fmt::format("{}{{\"config\":{},\"parameters\":{},\"profile\":{},\"seed\":{},\"test\":{}}}", key_format,
-                       k.config, k.parameters, dump_strict(json(k.profile), "profile"), k.seed,
+  k.text = fmt::format("{}{{\"build\":{},\"config\":{},\"parameters\":{},\"profile\":{},\"seed\":{},\"test\":{}}}",
+                       key_format, dump_strict(json(k.build), "build"), k.config, k.parameters, dump_strict(json(k.profile), "profile"), k.seed,
                        dump_strict(json(k.test), "test"));
   k.hash = core::content_hash(k.text);
   return k;
@@ -306,11 +309,12 @@ void RunStore::open_or_create() {
              "  responses TEXT NOT NULL,"            // JSON of lab::Responses
              "  wall_time_s REAL NOT NULL,"
              "  finished_at TEXT NOT NULL,"          // UTC ISO 8601
-             "  demcal_version TEXT NOT NULL);"
+             "  demcal_version TEXT NOT NULL,"       // core::build_id(), the key's build
+             "  executed_by TEXT NOT NULL DEFAULT '');"
              "CREATE INDEX runs_by_test ON runs(test);");
         Statement ins(db_, path_, "INSERT INTO demcal_schema VALUES (?1, ?2, ?3, ?4)");
         ins.bind(1, std::string(store_format)).bind_int(2, schema_version).bind(3, utc_now());
-        ins.bind(4, std::string(demcal::version));
+        ins.bind(4, core::build_id());
         ins.step();
       }
       exec(db_, path_, "COMMIT");
@@ -327,15 +331,18 @@ void RunStore::open_or_create() {
     has.step();
     if (has.integer(0) != 2) throw not_a_store("the tables demcal_schema and runs are missing");
   }
-  {
+  auto read_schema_version = [&] {
     Statement ver(db_, path_, "SELECT format, version FROM demcal_schema");
     if (!ver.step()) throw not_a_store("its demcal_schema table is empty");
     if (ver.text(0) != store_format) throw not_a_store("its format is '" + ver.text(0) + "'");
-    const long long v = ver.integer(1);
+    return ver.integer(1);
+  };
+  {
+    const long long v = read_schema_version();
     if (v > schema_version)
       throw InputError(path_, fmt::format("has run-store schema version {}, newer than the version {} this demcal ({}) "
                                           "reads; use a newer demcal",
-                                          v, schema_version, demcal::version));
+                                          v, schema_version, core::build_id()));
     if (v < 1) throw not_a_store(fmt::format("its schema version {} is invalid", v));
   }
   {
@@ -343,24 +350,38 @@ void RunStore::open_or_create() {
     if (!wal.step() || wal.text(0) != "wal")
       throw std::runtime_error(fmt::format("run store {}: cannot switch to WAL journal mode", path_));
   }
+  if (read_schema_version() == 1) {
+    // IMMEDIATE and a second look: another process opening the same store may have migrated it meanwhile.
+    exec(db_, path_, "BEGIN IMMEDIATE");
+    try {
+      if (read_schema_version() == 1) {
+        exec(db_, path_, "ALTER TABLE runs ADD COLUMN executed_by TEXT NOT NULL DEFAULT ''");
+        exec(db_, path_, fmt::format("UPDATE demcal_schema SET version = {}", schema_version).c_str());
+      }
+      exec(db_, path_, "COMMIT");
+    } catch (...) {
+      sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+      throw;
+    }
+  }
   // FULL: see the class comment. It is a per-connection setting, so it is set on every open.
   exec(db_, path_, "PRAGMA synchronous=FULL");
 }
 
 std::optional<lab::Responses> RunStore::find(const RunKey& key) const {
   std::lock_guard lock(mutex_);
-  Statement s(db_, path_, "SELECT test, config, parameters, profile, seed, responses FROM runs WHERE key = ?1");
+  Statement s(db_, path_, "SELECT test, config, parameters, profile, seed, responses, demcal_version FROM runs WHERE key = ?1");
   s.bind(1, key.hash);
   if (!s.step()) return std::nullopt;
   if (s.text(0) != key.test || s.text(1) != key.config || s.text(2) != key.parameters || s.text(3) != key.profile ||
-      parse_seed(s.text(4), path_) != key.seed)
+      parse_seed(s.text(4), path_) != key.seed || s.text(6) != key.build)
     throw std::runtime_error(fmt::format("run store {}: the row under {} was stored for other inputs (a hash "
                                          "collision); this run key cannot be used with this store",
                                          path_, key.hash));
   return parse_stored_responses(s.text(5), path_, key.hash);
 }
 
-bool RunStore::put(const RunKey& key, const lab::Responses& responses, double wall_time) {
+bool RunStore::put(const RunKey& key, const lab::Responses& responses, double wall_time, const std::string& executed_by) {
   for (std::size_t i = 0; i < responses.values.size(); ++i)
     if (!std::isfinite(responses.values[i].value))
       throw InputError(fmt::format("responses.values[{}].value", i),
@@ -376,10 +397,10 @@ bool RunStore::put(const RunKey& key, const lab::Responses& responses, double wa
     // One statement in autocommit mode is one transaction: the row is there entirely or not at all.
     Statement s(db_, path_,
                 "INSERT INTO runs (key, test, config, parameters, profile, seed, responses, wall_time_s, finished_at, "
-                "demcal_version) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10) ON CONFLICT(key) DO NOTHING");
+                "demcal_version, executed_by) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11) ON CONFLICT(key) DO NOTHING");
     s.bind(1, key.hash).bind(2, key.test).bind(3, key.config).bind(4, key.parameters).bind(5, key.profile);
     s.bind(6, std::to_string(key.seed)).bind(7, responses_text).bind(8, wall_time).bind(9, utc_now());
-    s.bind(10, std::string(demcal::version));
+    s.bind(10, key.build).bind(11, executed_by);
     s.step();
     inserted = sqlite3_changes(db_) > 0;
   }
@@ -406,7 +427,7 @@ std::size_t RunStore::count(const std::string& test) const {
 std::vector<RunRecord> RunStore::rows() const {
   std::lock_guard lock(mutex_);
   Statement s(db_, path_,
-              "SELECT key, test, config, parameters, profile, seed, responses, wall_time_s, finished_at, demcal_version "
+              "SELECT key, test, config, parameters, profile, seed, responses, wall_time_s, finished_at, demcal_version, executed_by "
               "FROM runs ORDER BY rowid");
   std::vector<RunRecord> out;
   while (s.step()) {
@@ -421,6 +442,7 @@ std::vector<RunRecord> RunStore::rows() const {
     r.wall_time = s.real(7);
     r.finished_at = s.text(8);
     r.demcal_version = s.text(9);
+    r.executed_by = s.text(10);
     out.push_back(std::move(r));
   }
   return out;

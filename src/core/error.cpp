@@ -6,7 +6,7 @@
 namespace demcal::core {
 
 InputError::InputError(std::string field, const std::string& problem)
-    : std::runtime_error(fmt::format("{}: {}", field, problem)), field_(std::move(field)) {}
+    : std::runtime_error(fmt::format("{}: {}", field, problem)), field_(std::move(field)), problem_(problem) {}
 
 void require_in_range(std::string_view field, double value, double lo, double hi) {
   if (!std::isfinite(value) || value < lo || value > hi)

@@ -1,6 +1,8 @@
 // A durable store of finished virtual-test runs in one SQLite file, keyed by what determines a run's result.
-// key = content_hash(canonical text of test, config, parameters, profile, seed); a campaign reads a key
-// before running and writes it the moment the run ends, so a killed campaign resumes without rerunning.
+// key = content_hash(canonical text of build, test, config, parameters, profile, seed); a campaign reads a
+// key before running and writes it the moment the run ends, so a killed campaign resumes without rerunning.
+// The build (core::build_id()) is part of the key: another build of demcal never reuses a stored run,
+// since a changed program may compute another result; the same binary resumes its own runs.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -10,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "demcal/core/build_id.hpp"
 #include "demcal/core/parameter_set.hpp"
 #include "demcal/lab/virtual_test.hpp"
 
@@ -21,7 +24,8 @@ namespace demcal::calib {
 // so the store can record them in readable columns and detect a hash collision on lookup.
 struct RunKey {
   std::string hash;         // core::content_hash(text): "fnv1a64:<16 hex>"
-  std::string text;         // "demcal.run-key/1\n" + a JSON object of the parts below
+  std::string text;         // "demcal.run-key/2\n" + a JSON object of the parts below
+  std::string build;        // core::build_id() of the program the run is for
   std::string test;
   std::string config;       // config.dump(): nlohmann's objects sort their keys, its doubles round-trip
   std::string parameters;   // canonical_parameters(params)
@@ -36,10 +40,10 @@ struct RunKey {
 // non-finite value, InputError("parameters") for a name given twice.
 std::string canonical_parameters(const core::ParameterSet& params);
 
-// Keyed by test, config, parameters, profile and seed; not by options.vtk_dir, which only decides
+// Keyed by build, test, config, parameters, profile and seed; not by options.vtk_dir, which only decides
 // whether snapshots are written. options.validate() is applied (InputError("profile", ...)).
 RunKey make_run_key(const std::string& test, const nlohmann::json& config, const core::ParameterSet& params,
-                    const lab::RunOptions& options);
+                    const lab::RunOptions& options, const std::string& build = core::build_id());
 
 // lab::Responses from the JSON that lab::to_json(Responses) writes: {"values": [{name, value, unit}],
 // "diagnostics": {...}}. InputError naming the field ("responses.values[2].value") for anything else.
@@ -56,7 +60,8 @@ struct RunRecord {
   lab::Responses responses;
   double wall_time = 0;          // seconds the run took
   std::string finished_at;       // UTC, ISO 8601 with milliseconds: "2024-05-01T12:34:56.789Z"
-  std::string demcal_version;    // of the program that ran it
+  std::string demcal_version;    // core::build_id() of the program that ran it (the key's build)
+  std::string executed_by;       // where it ran, e.g. "rank 1 on node7" under MPI; "" for a local run
 };
 
 // The store. One SQLite connection guarded by a mutex: put/find/count may be called from any
@@ -70,7 +75,8 @@ struct RunRecord {
 // run: SQLite ignores the uncommitted WAL frames on the next open.
 class RunStore {
 public:
-  static constexpr int schema_version = 1;
+  // 2 added runs.executed_by; a version-1 store gains the column (empty) when opened.
+  static constexpr int schema_version = 2;
 
   // Opens `path`, creating a new store if the file is absent or empty. InputError naming the path
   // if it cannot be opened, is not an SQLite database, is an SQLite database that is not a demcal
@@ -90,7 +96,8 @@ public:
   // the first row and returns false (two processes sharing a store may both finish the same run, and
   // a run's result is a function of its key); true when the row was written. InputError for a
   // non-finite response value ("responses.values[i].value") or wall time ("wall_time").
-  bool put(const RunKey& key, const lab::Responses& responses, double wall_time);
+  // `executed_by` says where the run ran (RunRecord::executed_by).
+  bool put(const RunKey& key, const lab::Responses& responses, double wall_time, const std::string& executed_by = "");
 
   std::size_t count() const;
   std::size_t count(const std::string& test) const;

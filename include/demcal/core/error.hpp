@@ -13,9 +13,12 @@ public:
   // problem: what is wrong and what is allowed.
   InputError(std::string field, const std::string& problem);
   const std::string& field() const noexcept { return field_; }
+  // what() without the field, to raise the same problem under another field or in another process.
+  const std::string& problem() const noexcept { return problem_; }
 
 private:
   std::string field_;
+  std::string problem_;
 };
 
 // Throws InputError unless lo <= value <= hi (and value is finite).
