@@ -24,6 +24,9 @@ find_package(doctest REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(SQLite3 REQUIRED)
+# The C API only (the C++ bindings are deprecated); linked by the mpi module and the CLI, not by the tests.
+enable_language(C)  # FindMPI probes the C API with the C compiler
+find_package(MPI REQUIRED COMPONENTS C)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
@@ -63,10 +66,13 @@ demcal_module(stats DEPS demcal_core GSL::gsl)
 demcal_module(doe   DEPS demcal_stats)
 demcal_module(calib DEPS demcal_doe demcal_lab NLopt::nlopt SQLite::SQLite3)
 demcal_module(io    DEPS demcal_calib)
+demcal_module(mpi   DEPS demcal_calib MPI::MPI_C)  # campaign runs over MPI ranks, for the CLI only
+# mpi.h pulls in the deprecated C++ bindings when compiled as C++ unless told not to.
+target_compile_definitions(demcal_mpi PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
 
 file(GLOB cli_sources CONFIGURE_DEPENDS src/cli/*.cpp)
 add_executable(demcal ${cli_sources})
-target_link_libraries(demcal PRIVATE demcal_io CLI11::CLI11)
+target_link_libraries(demcal PRIVATE demcal_io demcal_mpi CLI11::CLI11)
 target_compile_definitions(demcal PRIVATE DEMCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # A developer working on one module can build only its tests:
@@ -79,7 +85,10 @@ add_executable(demcal_tests ${test_sources})
 target_link_libraries(demcal_tests PRIVATE ${DEMCAL_TEST_LIBS} doctest::doctest)
 target_compile_definitions(demcal_tests PRIVATE
   DEMCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  DEMCAL_CLI="$<TARGET_FILE:demcal>")
+  DEMCAL_CLI="$<TARGET_FILE:demcal>"
+  # The CLI tests start `demcal calibrate` under MPI with these (FindMPI's launcher and its -np flag).
+  DEMCAL_MPIEXEC="${MPIEXEC_EXECUTABLE}"
+  DEMCAL_MPIEXEC_NUMPROC_FLAG="${MPIEXEC_NUMPROC_FLAG}")
 if(DEMCAL_TEST_GLOB STREQUAL "tests/*.cpp")
   add_dependencies(demcal_tests demcal)  # the CLI tests run the built executable
 endif()

@@ -38,9 +38,9 @@ struct CliResult {
   std::string output;  // standard output and error together
 };
 
-// Runs `demcal <args>`; code is the exit status (−1 if it did not exit normally, e.g. a crash).
-inline CliResult run_cli(const std::string& args) {
-  const std::string cmd = std::string(DEMCAL_CLI) + " " + args + " 2>&1";
+// Runs a shell command; code is the exit status (−1 if it did not exit normally, e.g. a crash).
+inline CliResult run_command(const std::string& command) {
+  const std::string cmd = command + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   if (pipe == nullptr) return {-1, "popen failed"};
   std::string out;
@@ -49,5 +49,8 @@ inline CliResult run_cli(const std::string& args) {
   const int status = pclose(pipe);
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
+
+// Runs `demcal <args>`.
+inline CliResult run_cli(const std::string& args) { return run_command(std::string(DEMCAL_CLI) + " " + args); }
 
 }  // namespace test_support

@@ -120,7 +120,7 @@ TestFactory campaign_test_factory(const CampaignConfig& config) {
 std::vector<lab::Responses> run_plainly(const std::vector<RunRequest>& requests, const TestFactory& factory) {
   std::vector<lab::Responses> out;
   out.reserve(requests.size());
-  for (const auto& r : requests) out.push_back(factory(r.test, r.config)->run(r.params, r.options));
+  for (const auto& r : requests) out.push_back(execute_run(factory, r).responses);
   return out;
 }
 

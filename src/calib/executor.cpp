@@ -21,13 +21,6 @@ using core::InputError;
 
 namespace {
 
-// InputError's what() is "field: problem"; the problem alone, to re-raise it under another field.
-std::string problem_of(const InputError& e) {
-  const std::string what = e.what();
-  const std::string prefix = e.field() + ": ";
-  return what.compare(0, prefix.size(), prefix) == 0 ? what.substr(prefix.size()) : what;
-}
-
 std::string describe(std::size_t index, const RunRequest& r) {
   return fmt::format("run {} of the batch: test '{}', profile {}, seed {}", index, r.test, r.options.profile,
                      r.options.seed);
@@ -42,6 +35,21 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 RunError::RunError(std::size_t index, const RunRequest& request, const std::string& what)
     : std::runtime_error(fmt::format("{} failed: {}", describe(index, request), what)), index_(index) {}
 
+RunOutcome execute_run(const TestFactory& factory, const RunRequest& request) {
+  const auto test = factory ? factory(request.test, request.config) : lab::make_virtual_test(request.test, request.config);
+  if (!test) throw std::runtime_error("the test factory returned no test for '" + request.test + "'");
+  const auto start = std::chrono::steady_clock::now();
+  RunOutcome out;
+  out.responses = test->run(request.params, request.options);
+  out.wall_time = seconds_since(start);
+  return out;
+}
+
+int threads_per_process(int requested, int usable_cpus, int node_cpus, int processes_on_node) {
+  if (requested > 0) return requested;
+  return std::max(1, std::min(usable_cpus, node_cpus / std::max(1, processes_on_node)));
+}
+
 std::vector<lab::Responses> run_all(const std::vector<RunRequest>& requests, RunStore& store,
                                     const ExecutorOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -49,6 +57,8 @@ std::vector<lab::Responses> run_all(const std::vector<RunRequest>& requests, Run
     throw InputError("jobs", fmt::format("{} must be an integer in [1, 256]", options.jobs));
   if (options.threads_total < 0)
     throw InputError("threads_total", fmt::format("{} must be >= 0 (0: as many as OpenMP would use)", options.threads_total));
+  for (std::size_t w = 0; w < options.remote.size(); ++w)
+    if (!options.remote[w].run) throw InputError(fmt::format("remote[{}].run", w), "must be a function that executes a run");
   // Read in the calling thread: it honours OMP_NUM_THREADS and the caller's own omp_set_num_threads.
   const int threads_total = options.threads_total > 0 ? options.threads_total : omp_get_max_threads();
 
@@ -60,7 +70,7 @@ std::vector<lab::Responses> run_all(const std::vector<RunRequest>& requests, Run
     try {
       keys.push_back(make_run_key(r.test, r.config, r.params, r.options));
     } catch (const InputError& e) {
-      throw InputError(fmt::format("requests[{}].{}", i, e.field()), problem_of(e));
+      throw InputError(fmt::format("requests[{}].{}", i, e.field()), e.problem());
     }
   }
 
@@ -105,13 +115,14 @@ std::vector<lab::Responses> run_all(const std::vector<RunRequest>& requests, Run
   }
 
   if (!pending.empty()) {
-    const std::size_t workers = std::min<std::size_t>(static_cast<std::size_t>(options.jobs), pending.size());
+    // Local workers first: with fewer runs left than workers, a run here needs no message round trip.
+    const std::size_t local_workers = std::min<std::size_t>(static_cast<std::size_t>(options.jobs), pending.size());
+    const std::size_t remote_workers = std::min(options.remote.size(), pending.size() - local_workers);
     // Divided by the workers actually started: a batch with fewer runs left than jobs gives each more threads.
-    const int threads_per_run = std::max(1, threads_total / static_cast<int>(workers));
-    const TestFactory factory =
-        options.factory ? options.factory : TestFactory([](const std::string& test, const nlohmann::json& config) {
-          return lab::make_virtual_test(test, config);
-        });
+    const int threads_per_run = std::max(1, threads_total / static_cast<int>(local_workers));
+    const std::function<RunOutcome(const RunRequest&)> run_locally = [&options](const RunRequest& r) {
+      return execute_run(options.factory, r);
+    };
 
     std::atomic<std::size_t> next{0};
     std::atomic<bool> stop{false};
@@ -119,11 +130,12 @@ std::vector<lab::Responses> run_all(const std::vector<RunRequest>& requests, Run
     std::exception_ptr first_failure;
     std::size_t failed_index = 0, failures = 0;
 
-    auto worker = [&] {
+    auto worker = [&](const std::function<RunOutcome(const RunRequest&)>& execute, const std::string& executed_by,
+                      bool local) {
       // The nthreads ICV belongs to the calling thread's implicit task (libgomp: omp_set_num_threads
       // writes gomp_icv(true), a per-thread copy made on first write), so this limits the OpenMP teams
       // this worker's runs start without touching the caller's or the other workers' setting.
-      omp_set_num_threads(threads_per_run);
+      if (local) omp_set_num_threads(threads_per_run);
       while (!stop.load()) {
         const std::size_t k = next.fetch_add(1);
         if (k >= pending.size()) break;
@@ -134,14 +146,11 @@ std::vector<lab::Responses> run_all(const std::vector<RunRequest>& requests, Run
           std::optional<lab::Responses> r = store.find(keys[i]);  // another process may have done it meanwhile
           const bool cached = r.has_value();
           if (!cached) {
-            const auto test = factory(req.test, req.config);
-            if (!test) throw std::runtime_error("the test factory returned no test for '" + req.test + "'");
-            const auto start = std::chrono::steady_clock::now();
-            const lab::Responses out = test->run(req.params, req.options);
-            store.put(keys[i], out, seconds_since(start));
+            const RunOutcome out = execute(req);
+            store.put(keys[i], out.responses, out.wall_time, executed_by);
             // What the store gives back (JSON round trip; e.g. a NaN diagnostic reads back as null), so
             // a resumed batch and an uninterrupted one return the same.
-            r = responses_from_json(nlohmann::json(out));
+            r = responses_from_json(nlohmann::json(out.responses));
           }
           std::lock_guard lock(progress_mutex);
           record(g, *r, cached);
@@ -159,9 +168,12 @@ std::vector<lab::Responses> run_all(const std::vector<RunRequest>& requests, Run
     };
 
     std::vector<std::thread> threads;
-    threads.reserve(workers);
+    threads.reserve(local_workers + remote_workers);
     try {
-      for (std::size_t w = 0; w < workers; ++w) threads.emplace_back(worker);
+      for (std::size_t w = 0; w < local_workers; ++w)
+        threads.emplace_back(worker, std::cref(run_locally), std::cref(options.local_name), true);
+      for (std::size_t w = 0; w < remote_workers; ++w)
+        threads.emplace_back(worker, std::cref(options.remote[w].run), std::cref(options.remote[w].name), false);
     } catch (...) {  // could not start a thread: let the started ones finish their current run
       stop.store(true);
       for (auto& t : threads) t.join();
@@ -175,7 +187,7 @@ std::vector<lab::Responses> run_all(const std::vector<RunRequest>& requests, Run
       try {
         std::rethrow_exception(first_failure);
       } catch (const InputError& e) {
-        throw InputError(e.field(), fmt::format("{} ({}{})", problem_of(e), describe(failed_index, req), others));
+        throw InputError(e.field(), fmt::format("{} ({}{})", e.problem(), describe(failed_index, req), others));
       } catch (const std::exception& e) {
         throw RunError(failed_index, req, e.what() + others);
       } catch (...) {

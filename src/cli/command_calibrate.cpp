@@ -1,5 +1,6 @@
 // demcal calibrate config.json: the whole calibration campaign, durable (SQLite run store) and parallel
-// (--jobs), writing the calibrated parameter set, a Markdown/JSON report and plots to one directory.
+// (--jobs, or MPI ranks under mpirun), writing the calibrated parameter set, a Markdown/JSON report and plots to one directory.
+#include <atomic>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -7,7 +8,9 @@
 #include <fmt/format.h>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <mutex>
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <unistd.h>
@@ -15,10 +18,13 @@
 #include "commands.hpp"
 #include "demcal/calib/campaign.hpp"
 #include "demcal/calib/executor.hpp"
+#include "demcal/calib/run_messages.hpp"
 #include "demcal/calib/run_store.hpp"
+#include "demcal/core/build_id.hpp"
 #include "demcal/core/error.hpp"
 #include "demcal/io/plot.hpp"
 #include "demcal/io/report_output.hpp"
+#include "demcal/mpi/session.hpp"
 
 namespace demcal::cli {
 
@@ -165,53 +171,176 @@ std::vector<std::string> write_plots(const nlohmann::json& summary, const std::f
   return written;
 }
 
+struct CalibrateArgs {
+  std::string config, out, store;
+  int jobs = 0;
+  bool quiet = false, no_plots = false;
+};
+
+// What exists before the first run: the config read, the output directory made and the store opened.
+struct Campaign {
+  calib::CampaignConfig config;
+  std::filesystem::path out;
+  std::string store_path;
+  std::unique_ptr<calib::RunStore> store;
+};
+
+Campaign open_campaign(const CalibrateArgs& a) {
+  Campaign c;
+  c.config = calib::read_campaign(a.config);
+  c.out = a.out.empty() ? std::filesystem::path("out") / c.config.name : std::filesystem::path(a.out);
+  std::filesystem::create_directories(c.out);
+  c.store_path = a.store.empty() ? (c.out / "runs.db").string() : a.store;
+  c.store = std::make_unique<calib::RunStore>(c.store_path);
+  return c;
+}
+
+// Where the runs of this invocation executed, for summary.json ("execution") and the report.
+struct Execution {
+  nlohmann::json summary;
+  std::string description;  // "with 2 job(s)", "on 2 MPI ranks (...)"
+};
+
+// Runs the campaign with `eo` (local jobs and any remote workers) and writes every output.
+void run_and_write(const CalibrateArgs& a, Campaign& c, calib::ExecutorOptions eo, ProgressLine& progress,
+                   const std::function<Execution()>& execution) {
+  eo.progress = [&progress](const calib::RunProgress& p) { progress.runs(p); };
+  const auto start = std::chrono::steady_clock::now();
+  const calib::BatchRunner runner = [&](const std::vector<calib::RunRequest>& r) { return calib::run_all(r, *c.store, eo); };
+  calib::CampaignResult result =
+      calib::run_campaign(c.config, runner, [&progress](const std::string& s, const std::string& m) { progress.stage(s, m); });
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const Execution ex = execution();
+  result.summary["execution"] = ex.summary;
+  result.report.sections.push_back({"Execution", {}, {}, {fmt::format("demcal build {}; runs {}.", core::build_id(), ex.description)}});
+
+  const std::filesystem::path& out = c.out;
+  core::write_parameter_set(result.parameters, (out / "parameters.json").string());
+  std::ostringstream md;
+  io::write_markdown(result.report, md);
+  write_text(out / "report.md", md.str() + fmt::format("\nWall time {:.1f} s {}; {} runs in the store {}.\n", wall,
+                                                       ex.description, c.store->count(), c.store_path));
+  write_text(out / "report.json", io::to_json(result.report).dump(2) + "\n");
+  write_text(out / "summary.json", result.summary.dump(2) + "\n");
+  const auto tables = write_tables(result.report, out);
+  std::vector<std::string> figures;
+  if (!a.no_plots) figures = write_plots(result.summary, out);
+  std::cout << fmt::format("calibrated parameter set: {}\nreport: {}\n", (out / "parameters.json").string(), (out / "report.md").string());
+  std::cout << fmt::format("tables: {} CSV files in {}\n", tables.size(), (out / "tables").string());
+  for (const auto& f : figures) std::cout << "figure: " << f << "\n";
+  std::cout << fmt::format("verification: {:.5g} +- {:.3g}, relative error {:.2f} %; wall time {:.1f} s\n", result.verification_mean,
+                           result.verification_sd, 100 * result.verification_error, wall);
+}
+
+// Without MPI (or with one rank): local worker threads, --jobs at once.
+void calibrate_locally(const CalibrateArgs& a) {
+  Campaign c = open_campaign(a);
+  ProgressLine progress(a.quiet);
+  calib::ExecutorOptions eo;
+  eo.jobs = a.jobs > 0 ? a.jobs : c.config.jobs;
+  eo.factory = calib::campaign_test_factory(c.config);
+  const int jobs = eo.jobs;
+  run_and_write(a, c, eo, progress, [jobs] {
+    return Execution{{{"mpi_ranks", 1}, {"jobs", jobs}}, fmt::format("with {} job(s)", jobs)};
+  });
+}
+
+// One rank of `mpirun -np N demcal calibrate`: rank 0 runs the campaign as calibrate_locally does, with one
+// local run at a time and every other rank as a remote worker; the others serve runs until rank 0 is done.
+void calibrate_on_ranks(const CalibrateArgs& a, mpi::Session& session) {
+  // Every rank reads the config (each needs the campaign's test factory); only rank 0 writes anything.
+  std::exception_ptr startup_error;
+  std::optional<Campaign> campaign;
+  std::optional<calib::CampaignConfig> config;
+  try {
+    if (session.rank() == 0) campaign = open_campaign(a);
+    else config = calib::read_campaign(a.config);
+  } catch (...) {
+    startup_error = std::current_exception();
+  }
+  const std::vector<mpi::RankInfo> ranks = session.gather(startup_error);
+  if (session.rank() != 0) {
+    // A failure here is rank 0's to report (it has every rank's); this rank only waits for its word.
+    if (session.broadcast_go(false)) session.serve(calib::campaign_test_factory(*config));
+    return;
+  }
+
+  std::exception_ptr refusal = startup_error;  // rank 0's own error first: it is what a serial run says
+  for (const auto& r : ranks) {
+    if (refusal) break;
+    try {
+      if (!r.startup_error.is_null()) calib::throw_error_json(r.startup_error);
+      if (r.build != core::build_id())
+        throw std::runtime_error(fmt::format("runs demcal build {}, rank 0 runs {}: every rank must run the same build",
+                                             r.build, core::build_id()));
+    } catch (const core::InputError& e) {
+      refusal = std::make_exception_ptr(core::InputError(e.field(), e.problem() + " (on " + mpi::rank_name(r.rank, r.host) + ")"));
+    } catch (const std::exception& e) {
+      refusal = std::make_exception_ptr(std::runtime_error("MPI " + mpi::rank_name(r.rank, r.host) + ": " + e.what()));
+    }
+  }
+  if (!session.broadcast_go(!refusal)) std::rethrow_exception(refusal);
+
+  ProgressLine progress(a.quiet);
+  calib::ExecutorOptions eo;
+  eo.jobs = 1;  // one run per rank at a time; its OpenMP threads use the rank's share of the node
+  eo.threads_total = session.threads_per_rank();
+  eo.local_name = mpi::rank_name(0, session.host());
+  const calib::TestFactory factory = calib::campaign_test_factory(campaign->config);
+  // Counted here, not by the store: the store may hold runs of earlier invocations.
+  std::vector<std::atomic<std::size_t>> executed(static_cast<std::size_t>(session.size()));
+  eo.factory = [&factory, &executed](const std::string& test, const nlohmann::json& config) {
+    ++executed[0];
+    return factory(test, config);
+  };
+  eo.remote = session.remote_workers(ranks);
+  for (std::size_t r = 1; r < executed.size(); ++r)
+    eo.remote[r - 1].run = [run = eo.remote[r - 1].run, &executed, r](const calib::RunRequest& request) {
+      calib::RunOutcome out = run(request);
+      ++executed[r];
+      return out;
+    };
+  progress.stage("mpi", fmt::format("{} ranks, one run per rank at a time, {} OpenMP thread(s) per run{}", session.size(),
+                                    session.threads_per_rank(),
+                                    a.jobs > 1 || campaign->config.jobs > 1 ? " (jobs applies without MPI only)" : ""));
+  try {
+    run_and_write(a, *campaign, eo, progress, [&] {
+      nlohmann::json by_rank = nlohmann::json::array();
+      std::vector<std::string> parts;
+      for (const auto& r : ranks) {
+        const std::size_t n = executed[static_cast<std::size_t>(r.rank)].load();
+        by_rank.push_back({{"rank", r.rank}, {"host", r.host}, {"runs_executed", n}});
+        parts.push_back(fmt::format("{}: {}", mpi::rank_name(r.rank, r.host), n));
+      }
+      return Execution{{{"mpi_ranks", session.size()}, {"threads_per_rank", session.threads_per_rank()}, {"ranks", by_rank}},
+                       fmt::format("on {} MPI ranks with {} OpenMP thread(s) each (runs executed by {})", session.size(),
+                                   session.threads_per_rank(), fmt::join(parts, ", "))};
+    });
+  } catch (...) {
+    session.stop_workers();  // run_all has waited for every remote run, so each worker is waiting for a word
+    throw;
+  }
+  session.stop_workers();
+}
+
 }  // namespace
 
 void add_calibrate_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("calibrate", "run a calibration campaign from a config (README: campaign config)");
-  struct Args {
-    std::string config, out, store;
-    int jobs = 0;
-    bool quiet = false, no_plots = false;
-  };
-  auto a = std::make_shared<Args>();
+  auto* cmd = app.add_subcommand("calibrate", "run a calibration campaign from a config (README: campaign config); "
+                                              "under mpirun, over the MPI ranks");
+  auto a = std::make_shared<CalibrateArgs>();
   cmd->add_option("config", a->config, "campaign config JSON (schema demcal.campaign/1)")->required();
   cmd->add_option("--out,-o", a->out, "output directory (default: out/<campaign name>)");
   cmd->add_option("--store", a->store, "SQLite run store (default: <out>/runs.db); reused to resume");
-  cmd->add_option("--jobs,-j", a->jobs, "concurrent runs (default: the config's jobs)");
+  cmd->add_option("--jobs,-j", a->jobs, "concurrent runs without MPI (default: the config's jobs)");
   cmd->add_flag("--quiet,-q", a->quiet, "no progress output");
   cmd->add_flag("--no-plots", a->no_plots, "skip the gnuplot figures");
   cmd->callback([a] {
-    const calib::CampaignConfig config = calib::read_campaign(a->config);
-    const std::filesystem::path out = a->out.empty() ? std::filesystem::path("out") / config.name : std::filesystem::path(a->out);
-    std::filesystem::create_directories(out);
-    calib::RunStore store(a->store.empty() ? (out / "runs.db").string() : a->store);
-    ProgressLine progress(a->quiet);
-    calib::ExecutorOptions eo;
-    eo.jobs = a->jobs > 0 ? a->jobs : config.jobs;
-    eo.factory = calib::campaign_test_factory(config);
-    eo.progress = [&progress](const calib::RunProgress& p) { progress.runs(p); };
-    const auto start = std::chrono::steady_clock::now();
-    const calib::BatchRunner runner = [&](const std::vector<calib::RunRequest>& r) { return calib::run_all(r, store, eo); };
-    const calib::CampaignResult result =
-        calib::run_campaign(config, runner, [&progress](const std::string& s, const std::string& m) { progress.stage(s, m); });
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-
-    core::write_parameter_set(result.parameters, (out / "parameters.json").string());
-    std::ostringstream md;
-    io::write_markdown(result.report, md);
-    write_text(out / "report.md", md.str() + fmt::format("\nWall time {:.1f} s with {} job(s); {} runs in the store {}.\n", wall,
-                                                         eo.jobs, store.count(), a->store.empty() ? (out / "runs.db").string() : a->store));
-    write_text(out / "report.json", io::to_json(result.report).dump(2) + "\n");
-    write_text(out / "summary.json", result.summary.dump(2) + "\n");
-    const auto tables = write_tables(result.report, out);
-    std::vector<std::string> figures;
-    if (!a->no_plots) figures = write_plots(result.summary, out);
-    std::cout << fmt::format("calibrated parameter set: {}\nreport: {}\n", (out / "parameters.json").string(), (out / "report.md").string());
-    std::cout << fmt::format("tables: {} CSV files in {}\n", tables.size(), (out / "tables").string());
-    for (const auto& f : figures) std::cout << "figure: " << f << "\n";
-    std::cout << fmt::format("verification: {:.5g} +- {:.3g}, relative error {:.2f} %; wall time {:.1f} s\n", result.verification_mean,
-                             result.verification_sd, 100 * result.verification_error, wall);
+    // MPI is initialized only here and only under a launcher: other commands and plain runs never touch it.
+    if (!mpi::launched_by_mpi()) return calibrate_locally(*a);
+    mpi::Session session;
+    if (session.size() == 1) return calibrate_locally(*a);
+    calibrate_on_ranks(*a, session);
   });
 }
 

@@ -1,5 +1,6 @@
-// Runs a batch of virtual-test runs on local worker threads, reusing and filling a RunStore, so a killed batch resumes.
-// With J workers and T threads in total, each run gets max(1, T / J) OpenMP threads, so J·(T/J) ≤ T cores are busy.
+// Runs a batch of virtual-test runs on local worker threads (and remote workers such as MPI ranks), reusing and
+// filling a RunStore, so a killed batch resumes.
+// With J local workers and T threads in total, each run gets max(1, T / J) OpenMP threads, so J·(T/J) ≤ T cores are busy.
 #pragma once
 #include <cstddef>
 #include <functional>
@@ -33,10 +34,35 @@ struct RunProgress {
 // must be safe to call concurrently. Default: lab::make_virtual_test.
 using TestFactory = std::function<std::unique_ptr<lab::VirtualTest>(const std::string& test, const nlohmann::json& config)>;
 
+// What an executed run gives.
+struct RunOutcome {
+  lab::Responses responses;
+  double wall_time = 0;  // seconds the test's run took
+};
+
+// Runs one request in the calling thread with `factory` (empty: lab::make_virtual_test); throws what the test throws.
+RunOutcome execute_run(const TestFactory& factory, const RunRequest& request);
+
+// Somewhere besides the local worker threads that executes runs, e.g. an MPI rank. run_all gives each
+// one a thread of its own that takes the next pending request whenever the worker is free.
+struct RemoteWorker {
+  std::string name;  // stored with each run it executes (RunRecord::executed_by), e.g. "rank 1 on node7"
+  // Executes the request and blocks until it is done; throws what the run threw (an InputError stays one).
+  std::function<RunOutcome(const RunRequest&)> run;
+};
+
+// OpenMP threads for each of `processes_on_node` processes sharing a node, so together they do not
+// oversubscribe it: `requested` (OMP_NUM_THREADS) when > 0, else max(1, min(usable_cpus, node_cpus /
+// processes_on_node)), where usable_cpus is what the process may run on (its affinity mask: a launcher
+// that binds a rank to cores, or Slurm's --cpus-per-task, limits it) and node_cpus all the node has.
+int threads_per_process(int requested, int usable_cpus, int node_cpus, int processes_on_node);
+
 struct ExecutorOptions {
-  int jobs = 1;             // concurrent runs, 1..256
+  int jobs = 1;             // concurrent local runs, 1..256
   int threads_total = 0;    // OpenMP threads shared by all runs; 0: omp_get_max_threads() of the caller
   TestFactory factory;      // empty: lab::make_virtual_test
+  std::vector<RemoteWorker> remote;  // run requests too, beside the local workers
+  std::string local_name;   // stored with each run of a local worker (RunRecord::executed_by)
   // Called once after the store lookup and after every finished run; calls are serialized (never two
   // at once) but come from worker threads. An exception from it stops the batch like a failed run.
   std::function<void(const RunProgress&)> progress;
@@ -53,7 +79,8 @@ private:
 
 // The responses of every request, in request order. Each request is looked up in the store first
 // (and again just before it runs, in case another process sharing the store finished it); the rest
-// run on min(jobs, runs left) std::threads, each stored the moment it finishes. Requests with equal
+// run on min(jobs, runs left) local std::threads and, while runs are left, on the remote workers
+// (each stored, with where it ran, the moment it finishes). Requests with equal
 // keys in one batch run once. Every result, run or cached, is returned as it reads back from the
 // store, so a resumed batch returns exactly what an uninterrupted one does.
 //
