@@ -23,7 +23,7 @@ TEST_CASE("one target, two factors: the solution closest to the centre and the s
   CHECK(again.solution_set.front() == r.solution_set.front());  // same seed, same sample
 }
 
-TEST_CASE("a reference point moves the chosen solution; two targets make it unique") {
+TEST_CASE("a reference point moves the chosen solution, two targets make it unique") {
   calib::ResponseTarget sum{"sum", [](const Eigen::VectorXd& x) { return x[0] + x[1]; }, 0.5, 1};
   calib::InversionOptions o;
   o.reference = Eigen::Vector2d(1, 0);

@@ -80,7 +80,7 @@ TEST_CASE("mindlin: spring, Coulomb cap, rotation into the contact plane") {
   CHECK(h.norm() == doctest::Approx(1e-6));
 }
 
-TEST_CASE("rolling: type A torque magnitude, direction, cap; type C limit") {
+TEST_CASE("rolling: type A torque magnitude, direction, cap, type C limit") {
   const Vec3 w(0, 5.0, 0);
   Vec3 t = rolling_constant_torque(w, 0.3, 2.0, 1e-3, 1e6, 1e-6);
   CHECK(t.y() == doctest::Approx(-0.3 * 2.0 * 1e-3));

@@ -74,7 +74,7 @@ Run fill(std::uint64_t seed, long steps) {
 }
 }  // namespace
 
-TEST_CASE("factory: mass follows the rate, stops at the target, no overlaps; same seed same run") {
+TEST_CASE("factory: mass follows the rate, stops at the target, no overlaps, same seed same run") {
   const Run a = fill(42, 40000), b = fill(42, 40000), c = fill(43, 40000);
   const double pm = powder.density * 4.0 / 3.0 * M_PI * std::pow(0.7e-3, 3);
   MESSAGE(fmt::format("factory: {} particles, mass {:.4g} kg (target 1e-4), at 20 ms {:.4g} kg (rate x t = {:.4g})",

@@ -107,7 +107,7 @@ const Material powder{"powder", 3e7, 0.296, 1833};
 constexpr double Rp = 0.635e-3, gamma_p = 0.16;
 }  // namespace
 
-TEST_CASE("jkr: slow displacement-controlled pull-off follows the law; release at delta_c") {
+TEST_CASE("jkr: slow displacement-controlled pull-off follows the law, release at delta_c") {
   for (bool hysteretic : {false, true}) {
     PairParams p;
     p.normal = NormalModel::jkr;

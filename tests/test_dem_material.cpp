@@ -21,7 +21,7 @@ std::string message_of(auto&& fn) {
 }
 }  // namespace
 
-TEST_CASE("material: E from G and nu; effective pair quantities as the issue states") {
+TEST_CASE("material: E from G and nu, effective pair quantities as the issue states") {
   const Material powder{"powder", 3e7, 0.296, 1833};
   CHECK(powder.youngs_modulus() == doctest::Approx(7.776e7));  // paper: 7.78e7
   const Material seed{"seed", 1.25e7, 0.3, 1279};

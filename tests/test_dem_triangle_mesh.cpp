@@ -94,7 +94,7 @@ TEST_CASE("a sphere over a shared edge or vertex of a flat mesh touches it once"
   }
 }
 
-TEST_CASE("a sphere in a concave corner touches both faces; rigid motion moves the contact") {
+TEST_CASE("a sphere in a concave corner touches both faces, rigid motion moves the contact") {
   std::vector<std::array<Vector3d, 3>> t{{Vector3d(0, 0, 0), Vector3d(1, 0, 0), Vector3d(1, 1, 0)},
                                          {Vector3d(0, 0, 0), Vector3d(1, 1, 0), Vector3d(0, 1, 0)},
                                          {Vector3d(0, 0, 0), Vector3d(0, 1, 0), Vector3d(0, 1, 1)},

@@ -33,7 +33,7 @@ RunOptions quick(std::uint64_t seed = 1) {
 
 }  // namespace
 
-TEST_CASE("rebound height rises with seed-powder restitution; the same seed repeats the run") {
+TEST_CASE("rebound height rises with seed-powder restitution, the same seed repeats the run") {
   ReboundConfig c;
   c.drop_height = 0.05;
   c.orientations_quick = 3;

@@ -76,7 +76,7 @@ TEST_CASE("bad data: too few runs, mismatched sizes, non-finite values") {
   CHECK_THROWS_AS(stats::parse_model_order("cubic", "--model"), core::InputError);
 }
 
-TEST_CASE("ANOVA: lack of fit detects a missing quadratic term; PRESS equals leave-one-out") {
+TEST_CASE("ANOVA: lack of fit detects a missing quadratic term, PRESS equals leave-one-out") {
   const Eigen::MatrixXd x = grid3x3(4);
   std::mt19937_64 rng(7);
   std::normal_distribution<double> noise(0, 0.05);
