@@ -71,7 +71,10 @@ TEST_CASE("calibrate under mpirun -np 2: the serial result, each run stored once
   const json execution = read_json(dir / "mpi" / "summary.json").at("execution");
   CHECK(execution.at("mpi_ranks") == 2);
   CHECK(execution.at("ranks").at(1).at("runs_executed").get<std::size_t>() == by_place["rank 1"]);
-  CHECK(read_json(dir / "serial" / "summary.json").at("execution").at("mpi_ranks") == 1);
+  const json serial_execution = read_json(dir / "serial" / "summary.json").at("execution");
+  CHECK(serial_execution.at("mpi_ranks") == 1);
+  CHECK(execution.at("build") == serial_execution.at("build"));
+  CHECK(mpi_store.rows().front().demcal_version == execution.at("build").get<std::string>());
   CHECK(test_support::slurp(dir / "mpi" / "report.md").find("on 2 MPI ranks") != std::string::npos);
 
   // Resumed under MPI: every run comes from rank 0's store, none is executed again.

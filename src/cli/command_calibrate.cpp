@@ -212,6 +212,7 @@ void run_and_write(const CalibrateArgs& a, Campaign& c, calib::ExecutorOptions e
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const Execution ex = execution();
   result.summary["execution"] = ex.summary;
+  result.summary["execution"]["build"] = core::build_id();
   result.report.sections.push_back({"Execution", {}, {}, {fmt::format("demcal build {}; runs {}.", core::build_id(), ex.description)}});
 
   const std::filesystem::path& out = c.out;
@@ -245,8 +246,46 @@ void calibrate_locally(const CalibrateArgs& a) {
   });
 }
 
-// One rank of `mpirun -np N demcal calibrate`: rank 0 runs the campaign as calibrate_locally does, with one
-// local run at a time and every other rank as a remote worker; the others serve runs until rank 0 is done.
+// Rank 0 under MPI: the campaign with one local run at a time and every other rank as a remote worker.
+void coordinate(const CalibrateArgs& a, mpi::Session& session, const std::vector<mpi::RankInfo>& ranks, Campaign& campaign) {
+  ProgressLine progress(a.quiet);
+  calib::ExecutorOptions eo;
+  eo.jobs = 1;  // one run per rank at a time; its OpenMP threads use the rank's share of the node
+  eo.threads_total = session.threads_per_rank();
+  eo.local_name = mpi::rank_name(0, session.host());
+  const calib::TestFactory factory = calib::campaign_test_factory(campaign.config);
+  // Counted here, not by the store: the store may hold runs of earlier invocations.
+  std::vector<std::atomic<std::size_t>> executed(static_cast<std::size_t>(session.size()));
+  eo.factory = [&factory, &executed](const std::string& test, const nlohmann::json& config) {
+    ++executed[0];
+    return factory(test, config);
+  };
+  eo.remote = session.remote_workers(ranks);
+  for (std::size_t r = 1; r < executed.size(); ++r)
+    eo.remote[r - 1].run = [run = eo.remote[r - 1].run, &executed, r](const calib::RunRequest& request) {
+      calib::RunOutcome out = run(request);
+      ++executed[r];
+      return out;
+    };
+  progress.stage("mpi", fmt::format("{} ranks, one run per rank at a time, {} OpenMP thread(s) per run{}", session.size(),
+                                    session.threads_per_rank(),
+                                    a.jobs > 1 || campaign.config.jobs > 1 ? " (jobs applies without MPI only)" : ""));
+  run_and_write(a, campaign, eo, progress, [&] {
+    nlohmann::json by_rank = nlohmann::json::array();
+    std::vector<std::string> parts;
+    for (const auto& r : ranks) {
+      const std::size_t n = executed[static_cast<std::size_t>(r.rank)].load();
+      by_rank.push_back({{"rank", r.rank}, {"host", r.host}, {"runs_executed", n}});
+      parts.push_back(fmt::format("{}: {}", mpi::rank_name(r.rank, r.host), n));
+    }
+    return Execution{{{"mpi_ranks", session.size()}, {"threads_per_rank", session.threads_per_rank()}, {"ranks", by_rank}},
+                     fmt::format("on {} MPI ranks with {} OpenMP thread(s) each (runs executed by {})", session.size(),
+                                 session.threads_per_rank(), fmt::join(parts, ", "))};
+  });
+}
+
+// One rank of `mpirun -np N demcal calibrate`: rank 0 checks every rank's start and coordinates; the others
+// serve runs until rank 0 is done.
 void calibrate_on_ranks(const CalibrateArgs& a, mpi::Session& session) {
   // Every rank reads the config (each needs the campaign's test factory); only rank 0 writes anything.
   std::exception_ptr startup_error;
@@ -274,48 +313,17 @@ void calibrate_on_ranks(const CalibrateArgs& a, mpi::Session& session) {
         throw std::runtime_error(fmt::format("runs demcal build {}, rank 0 runs {}: every rank must run the same build",
                                              r.build, core::build_id()));
     } catch (const core::InputError& e) {
-      refusal = std::make_exception_ptr(core::InputError(e.field(), e.problem() + " (on " + mpi::rank_name(r.rank, r.host) + ")"));
+      refusal = std::make_exception_ptr(
+          core::InputError(e.field(), fmt::format("{} (on {})", e.problem(), mpi::rank_name(r.rank, r.host))));
     } catch (const std::exception& e) {
-      refusal = std::make_exception_ptr(std::runtime_error("MPI " + mpi::rank_name(r.rank, r.host) + ": " + e.what()));
+      refusal = std::make_exception_ptr(std::runtime_error(fmt::format("MPI {}: {}", mpi::rank_name(r.rank, r.host), e.what())));
     }
   }
   if (!session.broadcast_go(!refusal)) std::rethrow_exception(refusal);
 
-  ProgressLine progress(a.quiet);
-  calib::ExecutorOptions eo;
-  eo.jobs = 1;  // one run per rank at a time; its OpenMP threads use the rank's share of the node
-  eo.threads_total = session.threads_per_rank();
-  eo.local_name = mpi::rank_name(0, session.host());
-  const calib::TestFactory factory = calib::campaign_test_factory(campaign->config);
-  // Counted here, not by the store: the store may hold runs of earlier invocations.
-  std::vector<std::atomic<std::size_t>> executed(static_cast<std::size_t>(session.size()));
-  eo.factory = [&factory, &executed](const std::string& test, const nlohmann::json& config) {
-    ++executed[0];
-    return factory(test, config);
-  };
-  eo.remote = session.remote_workers(ranks);
-  for (std::size_t r = 1; r < executed.size(); ++r)
-    eo.remote[r - 1].run = [run = eo.remote[r - 1].run, &executed, r](const calib::RunRequest& request) {
-      calib::RunOutcome out = run(request);
-      ++executed[r];
-      return out;
-    };
-  progress.stage("mpi", fmt::format("{} ranks, one run per rank at a time, {} OpenMP thread(s) per run{}", session.size(),
-                                    session.threads_per_rank(),
-                                    a.jobs > 1 || campaign->config.jobs > 1 ? " (jobs applies without MPI only)" : ""));
+  // From here on every other rank is serving: whatever happens on rank 0, they must be told to stop.
   try {
-    run_and_write(a, *campaign, eo, progress, [&] {
-      nlohmann::json by_rank = nlohmann::json::array();
-      std::vector<std::string> parts;
-      for (const auto& r : ranks) {
-        const std::size_t n = executed[static_cast<std::size_t>(r.rank)].load();
-        by_rank.push_back({{"rank", r.rank}, {"host", r.host}, {"runs_executed", n}});
-        parts.push_back(fmt::format("{}: {}", mpi::rank_name(r.rank, r.host), n));
-      }
-      return Execution{{{"mpi_ranks", session.size()}, {"threads_per_rank", session.threads_per_rank()}, {"ranks", by_rank}},
-                       fmt::format("on {} MPI ranks with {} OpenMP thread(s) each (runs executed by {})", session.size(),
-                                   session.threads_per_rank(), fmt::join(parts, ", "))};
-    });
+    coordinate(a, session, ranks, *campaign);
   } catch (...) {
     session.stop_workers();  // run_all has waited for every remote run, so each worker is waiting for a word
     throw;
