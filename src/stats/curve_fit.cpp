@@ -39,13 +39,52 @@ int polynomial_degree(CurveForm f) {
   }
 }
 
-Eigen::VectorXd least_squares_polynomial(const Eigen::VectorXd& x, const Eigen::VectorXd& y, int d) {
+Eigen::RowVectorXd basis_row(double u, int d) {
+  Eigen::RowVectorXd v(d + 1);
+  for (int j = 0; j <= d; ++j) v[j] = std::pow(u, j);
+  return v;
+}
+
+struct LinearFit {
+  Eigen::VectorXd coefficients;
+  Eigen::MatrixXd covariance;
+  int df = 0;
+};
+
+LinearFit least_squares_polynomial(const Eigen::VectorXd& x, const Eigen::VectorXd& y, int d) {
   Eigen::MatrixXd V(x.size(), d + 1);
-  for (Eigen::Index i = 0; i < x.size(); ++i)
-    for (int j = 0; j <= d; ++j) V(i, j) = std::pow(x[i], j);
-  return V.colPivHouseholderQr().solve(y);
+  for (Eigen::Index i = 0; i < x.size(); ++i) V.row(i) = basis_row(x[i], d);
+  LinearFit f;
+  f.coefficients = V.colPivHouseholderQr().solve(y);
+  f.df = static_cast<int>(x.size()) - (d + 1);
+  const double s2 = f.df > 0 ? (y - V * f.coefficients).squaredNorm() / f.df : std::nan("");
+  f.covariance = s2 * (V.transpose() * V).ldlt().solve(Eigen::MatrixXd::Identity(d + 1, d + 1));
+  return f;
 }
 }  // namespace
+
+double CurveFit::derivative(double x) const {
+  const auto& c = coefficients;
+  switch (form) {
+    case CurveForm::exponential: return c[0] * c[1] * std::exp(c[1] * x);
+    case CurveForm::power: return c[0] * c[1] * std::pow(x, c[1] - 1);
+    case CurveForm::logarithmic: return c[1] / x;
+    default: {
+      double v = 0;
+      for (Eigen::Index j = c.size() - 1; j >= 1; --j) v = v * x + static_cast<double>(j) * c[j];
+      return v;
+    }
+  }
+}
+
+double CurveFit::prediction_se(double x) const {
+  const int d = static_cast<int>(covariance.rows()) - 1;
+  const bool log_x = form == CurveForm::power || form == CurveForm::logarithmic;
+  const bool log_y = form == CurveForm::power || form == CurveForm::exponential;
+  const Eigen::RowVectorXd v = basis_row(log_x ? std::log(x) : x, d);
+  const double se = std::sqrt((v * covariance * v.transpose())(0, 0));
+  return log_y ? std::abs(evaluate(x)) * se : se;
+}
 
 double CurveFit::evaluate(double x) const {
   const auto& c = coefficients;
@@ -104,13 +143,14 @@ CurveFit fit_curve(const Eigen::VectorXd& x, const Eigen::VectorXd& y, CurveForm
     throw InputError("curve data", fmt::format("a {} fit needs y > 0", to_string(form)));
 
   if (d > 0) {
-    c.coefficients = least_squares_polynomial(x, y, d);
+    const LinearFit f = least_squares_polynomial(x, y, d);
+    c.coefficients = f.coefficients, c.covariance = f.covariance, c.df_residual = f.df;
   } else {
     const Eigen::VectorXd u = log_x ? Eigen::VectorXd(x.array().log()) : x;
     const Eigen::VectorXd v = log_y ? Eigen::VectorXd(y.array().log()) : y;
-    Eigen::VectorXd line = least_squares_polynomial(u, v, 1);
-    if (log_y) line[0] = std::exp(line[0]);
-    c.coefficients = line;
+    const LinearFit f = least_squares_polynomial(u, v, 1);
+    c.coefficients = f.coefficients, c.covariance = f.covariance, c.df_residual = f.df;
+    if (log_y) c.coefficients[0] = std::exp(c.coefficients[0]);
   }
   double sse = 0;
   const double mean = y.mean();

@@ -14,4 +14,6 @@ double f_upper_tail(double f, double df1, double df2) {
 
 double t_quantile(double q, double df) { return gsl_cdf_tdist_Pinv(q, df); }
 
+double normal_quantile(double q) { return gsl_cdf_ugaussian_Pinv(q); }
+
 }  // namespace demcal::stats

@@ -112,6 +112,27 @@ double FittedModel::predict(const Eigen::VectorXd& xv) const {
   return y_hat;
 }
 
+double FittedModel::prediction_se(const Eigen::VectorXd& xv) const {
+  const Eigen::RowVectorXd row = model.model_row(xv);
+  return std::sqrt((row * covariance * row.transpose())(0, 0));
+}
+
+Eigen::VectorXd FittedModel::gradient(const Eigen::VectorXd& xv) const {
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(model.factor_count());
+  for (int t = 0; t < model.term_count(); ++t) {
+    const Term& term = model.terms()[t];
+    if (term.curvature || std::isnan(coefficients[t])) continue;  // the centre indicator is flat almost everywhere
+    // Product rule over the factor list ({i, i} = x_i² gives 2x_i).
+    for (std::size_t k = 0; k < term.factors.size(); ++k) {
+      double d = coefficients[t];
+      for (std::size_t m = 0; m < term.factors.size(); ++m)
+        if (m != k) d *= xv[term.factors[m]];
+      g[term.factors[k]] += d;
+    }
+  }
+  return g;
+}
+
 double FittedModel::coefficient(const Term& t) const {
   const int i = model.find_term(t);
   return i < 0 || std::isnan(coefficients[i]) ? 0.0 : coefficients[i];
@@ -137,7 +158,7 @@ FittedModel fit(const ResponseModel& model, const Eigen::MatrixXd& x, const Eige
                                          "{} runs (more for an error estimate), got {}",
                                          p, p, n));
 
-  FittedModel fm{model, x, y, {}, {}, {}, {}, {}, {}, 0, 0, 0};
+  FittedModel fm{model, x, y, {}, {}, {}, {}, {}, {}, 0, 0, 0, {}};
   const Eigen::MatrixXd X = model.model_matrix(x);
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(X);
   fm.rank = static_cast<int>(qr.rank());
@@ -173,9 +194,11 @@ FittedModel fit(const ResponseModel& model, const Eigen::MatrixXd& x, const Eige
   const Eigen::MatrixXd cov_unscaled =
       (Xr.transpose() * Xr).ldlt().solve(Eigen::MatrixXd::Identity(Xr.cols(), Xr.cols()));
   const double mse = fm.df_residual > 0 ? fm.sse / fm.df_residual : nan;
+  fm.covariance = Eigen::MatrixXd::Zero(p, p);
   for (std::size_t c = 0; c < kept.size(); ++c) {
     fm.coefficients[kept[c]] = br[c];
     fm.standard_errors[kept[c]] = std::sqrt(mse * cov_unscaled(c, c));
+    for (std::size_t d = 0; d < kept.size(); ++d) fm.covariance(kept[c], kept[d]) = mse * cov_unscaled(c, d);
   }
   return fm;
 }

@@ -2,6 +2,8 @@
 // polynomial: y = Σ_{j≤d} c_j x^j (d = 1..3, least squares); exponential: y = c0·e^(c1·x);
 // power: y = c0·x^c1; logarithmic: y = c0 + c1·ln x (the last three fitted on the linearised
 // scale, R² always reported on the original y scale: R² = 1 − Σ(y−ŷ)²/Σ(y−ȳ)²).
+// Standard error of the fitted mean: se(x) = √(v(x)ᵀ s²(VᵀV)⁻¹ v(x)) on the fitting scale, v the
+// basis row (1, u, u², ...), s² = SSE/(n − p); on a log-y scale se_y = ŷ·se (first order).
 #pragma once
 #include <Eigen/Dense>
 #include <string>
@@ -24,8 +26,12 @@ struct CurveFit {
   Eigen::VectorXd coefficients;  // c0, c1, ... as in the header's formulas
   double r2 = 0;
   double x_min = 0, x_max = 0;   // the fitted data's range: inversion stays inside it
+  Eigen::MatrixXd covariance;    // of the linear parameters on the fitting scale (ln c0 for exponential and power)
+  int df_residual = 0;           // n − p on the fitting scale
 
   double evaluate(double x) const;
+  double derivative(double x) const;     // dy/dx
+  double prediction_se(double x) const;  // standard error of the fitted mean at x; NaN without residual df
   std::string equation(int significant_digits = 4) const;  // "y = 1.2 + 3.4x - 5.6x^2"
 };
 

@@ -1,5 +1,5 @@
 // Tail probabilities and quantiles of the F and Student t distributions (GSL), used by every test.
-// p = P(F(df1, df2) > f);  t_q = t such that P(T(df) < t) = q.
+// p = P(F(df1, df2) > f);  t_q = t such that P(T(df) < t) = q;  z_q such that Φ(z_q) = q.
 #pragma once
 
 namespace demcal::stats {
@@ -8,5 +8,7 @@ namespace demcal::stats {
 double f_upper_tail(double f, double df1, double df2);
 // Quantile of Student's t with df degrees of freedom.
 double t_quantile(double q, double df);
+// Quantile of the standard normal distribution.
+double normal_quantile(double q);
 
 }  // namespace demcal::stats

@@ -64,9 +64,14 @@ struct FittedModel {
   int rank = 0;
   double sse = 0;                  // residual sum of squares
   int df_residual = 0;
+  Eigen::MatrixXd covariance;      // Cov(b) = MS_E·(XᵀX)⁻¹ over the estimable terms (0 for aliased ones)
 
   int runs() const { return static_cast<int>(y.size()); }
   double predict(const Eigen::VectorXd& x) const;
+  // Standard error of the fitted mean at x, √(x_rowᵀ Cov(b) x_row); NaN without residual df.
+  double prediction_se(const Eigen::VectorXd& x) const;
+  // ∂ŷ/∂x_i at x (coded units), from the terms' exact derivatives.
+  Eigen::VectorXd gradient(const Eigen::VectorXd& x) const;
   // Coefficient of a term, 0 if the model lacks it.
   double coefficient(const Term& t) const;
 };
