@@ -73,3 +73,19 @@ TEST_CASE("content hash is FNV-1a 64") {
   CHECK(core::content_hash("") == "fnv1a64:cbf29ce484222325");
   CHECK(core::content_hash("a") == "fnv1a64:af63dc4c8601ec8c");
 }
+
+TEST_CASE("parameter set: the optional interval round-trips and is validated") {
+  json j = valid();
+  j["parameters"][0]["interval"] = {{"low", 0.22}, {"high", 0.27}, {"kind", "95% confidence"}};
+  const auto s = core::parameter_set_from_json(j);
+  REQUIRE(s.get("seed-powder.restitution").interval.has_value());
+  CHECK(s.get("seed-powder.restitution").interval->high == doctest::Approx(0.27));
+  CHECK(json(s) == j);
+  CHECK_FALSE(s.get("powder.shear_modulus").interval.has_value());  // a set without intervals still reads
+  j["parameters"][0]["interval"]["high"] = 0.2;
+  CHECK(error_of(j).find("parameters[0].interval.high") != std::string::npos);
+  j["parameters"][0]["interval"] = {{"low", 0.22}, {"high", 0.27}};
+  CHECK(error_of(j).find("parameters[0].interval.kind") != std::string::npos);
+  j["parameters"][0]["interval"] = {{"low", 0.22}, {"high", 0.27}, {"kind", "x"}, {"level", 0.95}};
+  CHECK(error_of(j).find("parameters[0].interval.level") != std::string::npos);
+}

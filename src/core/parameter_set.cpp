@@ -80,6 +80,7 @@ void to_json(json& j, const ParameterSet& s) {
     json jp{{"name", p.name}, {"value", p.value}, {"unit", p.unit}, {"source", p.source}, {"stage", p.stage}};
     if (p.low && p.high) jp["range"] = {*p.low, *p.high};
     if (p.uncertainty) jp["uncertainty"] = *p.uncertainty;
+    if (p.interval) jp["interval"] = {{"low", p.interval->low}, {"high", p.interval->high}, {"kind", p.interval->kind}};
     j["parameters"].push_back(jp);
   }
   j["provenance"] = json{{"demcal_version", s.provenance.demcal_version},
@@ -107,7 +108,7 @@ void from_json(const json& j, ParameterSet& s) {
   for (std::size_t i = 0; i < j.at("parameters").size(); ++i) {
     const json& jp = j.at("parameters")[i];
     const std::string f = fmt::format("parameters[{}]", i);
-    require_keys(jp, f, {"name", "value", "unit", "source", "stage", "range", "uncertainty"});
+    require_keys(jp, f, {"name", "value", "unit", "source", "stage", "range", "uncertainty", "interval"});
     Parameter p;
     p.name = required<std::string>(jp, "name", f);
     if (p.scope().empty())
@@ -132,6 +133,15 @@ void from_json(const json& j, ParameterSet& s) {
     if (jp.contains("uncertainty")) {
       p.uncertainty = required<double>(jp, "uncertainty", f);
       if (!(*p.uncertainty >= 0)) throw InputError(f + ".uncertainty", "must be >= 0");
+    }
+    if (jp.contains("interval")) {
+      const json& ji = jp.at("interval");
+      const std::string fi = f + ".interval";
+      require_keys(ji, fi, {"low", "high", "kind"});
+      Interval iv{required<double>(ji, "low", fi), required<double>(ji, "high", fi), required<std::string>(ji, "kind", fi)};
+      if (!(iv.low <= iv.high)) throw InputError(fi + ".high", "must be >= low");
+      if (iv.kind.empty()) throw InputError(fi + ".kind", "must say what the interval is, e.g. \"95% confidence\"");
+      p.interval = iv;
     }
     s.parameters.push_back(std::move(p));
   }

@@ -12,6 +12,13 @@ namespace demcal::core {
 
 inline constexpr const char* parameter_set_schema = "demcal.parameter-set/1";
 
+// Where a calibrated value may lie: a confidence interval of a point estimate, or the range of the
+// parameter over a set of solutions (kind says which, and how it was computed).
+struct Interval {
+  double low = 0, high = 0;
+  std::string kind;  // e.g. "95% confidence (linearised inverse prediction)", "solution-set range"
+};
+
 struct Parameter {
   std::string name;          // "powder-powder.static_friction"
   double value = 0;
@@ -20,6 +27,7 @@ struct Parameter {
   std::string stage;         // how it was obtained: "input: paper Table 3", "Box-Behnken inversion", ...
   std::optional<double> low, high;        // the range it was calibrated in, if calibrated
   std::optional<double> uncertainty;      // one standard uncertainty, same unit, if known
+  std::optional<Interval> interval;       // optional "interval": {"low", "high", "kind"}, same unit
 
   std::string scope() const;     // the part before the last '.'
   std::string quantity() const;  // the part after the last '.'
