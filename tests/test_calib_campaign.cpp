@@ -1,6 +1,8 @@
 #include <doctest/doctest.h>
 
+#include <Eigen/Dense>
 #include <cmath>
+#include <fstream>
 #include <fmt/format.h>
 #include <numbers>
 #include <set>
@@ -134,4 +136,152 @@ TEST_CASE("campaign chain with one significant factor fits a five-level line and
   const double truth = 30 + 50 * g + 100 * (g - 0.2) * (g - 0.2);
   MESSAGE(fmt::format("gamma {:.4f}: true angle {:.3f} deg, verification error {:.2f} %", g, truth, 100 * result.verification_error));
   CHECK(truth == doctest::Approx(41.69).epsilon(0.005));
+}
+
+namespace {
+
+// data/campaigns/joint_identity.json: y1 = 10 + 20 μs + 30 μr, y2 = 5 − 10 μs + 40 μr + 50 μr² + 30 γ,
+// y3 = 2 + 5 μr + 50 γ + 100 γ² + 10 μs·γ (noise sd 0.02), measured values those of the truth below.
+constexpr double mu_s = 0.55, mu_r = 0.12, gamma_ = 0.22;
+
+json joint_campaign() {
+  std::ifstream in(std::string(DEMCAL_SOURCE_DIR) + "/data/campaigns/joint_identity.json");
+  return json::parse(in);
+}
+
+calib::CampaignResult run(const json& j) {
+  const auto config = calib::campaign_from_json(j);
+  return calib::run_campaign(config, [&](const std::vector<calib::RunRequest>& r) {
+    return calib::run_plainly(r, calib::campaign_test_factory(config));
+  });
+}
+
+}  // namespace
+
+TEST_CASE("joint calibration of three responses recovers the truth point with intervals that contain it") {
+  const auto result = run(joint_campaign());
+  const auto& jt = result.summary["joint"];
+  REQUIRE(jt["identifiable"] == true);
+  const std::vector<std::string> names{"powder-powder.static_friction", "powder-powder.rolling_friction", "powder-powder.surface_energy"};
+  const double truth[] = {mu_s, mu_r, gamma_};
+  // Expected covariance from the true polynomials' Jacobian at the truth, W = diag(1/σ²) (the fit's
+  // error, noise 0.02 against σ 0.2–0.3, adds well under 5 %).
+  Eigen::Matrix3d J;
+  J << 20, 30, 0, -10, 40 + 100 * mu_r, 30, 10 * gamma_, 5, 50 + 200 * gamma_ + 10 * mu_s;
+  const Eigen::Vector3d sigma(0.2, 0.2, 0.3);
+  const Eigen::Matrix3d cov = (J.transpose() * sigma.cwiseInverse().cwiseAbs2().asDiagonal() * J).inverse();
+  for (int f = 0; f < 3; ++f) {
+    const auto& p = result.parameters.get(names[f]);
+    REQUIRE(p.uncertainty.has_value());
+    REQUIRE(p.interval.has_value());
+    const double u_expected = std::sqrt(cov(f, f));
+    MESSAGE(fmt::format("{}: {:.5f} (truth {}), u {:.5f} (expected {:.5f}), 95 % [{:.5f}, {:.5f}]", names[f], p.value, truth[f],
+                        *p.uncertainty, u_expected, p.interval->low, p.interval->high));
+    CHECK(std::abs(p.value - truth[f]) < 0.25 * u_expected);
+    CHECK(*p.uncertainty == doctest::Approx(u_expected).epsilon(0.05));
+    CHECK(p.interval->low < truth[f]);
+    CHECK(p.interval->high > truth[f]);
+    CHECK(p.interval->high - p.interval->low == doctest::Approx(2 * 1.96 * u_expected).epsilon(0.06));
+    CHECK(p.interval->kind.find("95% confidence") != std::string::npos);
+    CHECK(jt["factors"][f]["interval"][0].get<double>() == doctest::Approx(p.interval->low));
+  }
+  // Every response verified at the calibrated point.
+  CHECK(result.summary["verification"]["test"] == "y1");
+  CHECK(result.summary["verification_other"].size() == 2);
+  CHECK(result.verification_error < 0.01);
+}
+
+TEST_CASE("joint calibration with one response and two factors says the solution is not unique") {
+  json j = joint_campaign();
+  j["joint"]["tests"] = json::array({j["joint"]["tests"][0]});
+  j["joint"]["factors"].erase(2);
+  j["joint"]["design"] = "ccd";
+  const auto result = run(j);
+  CHECK(result.summary["joint"]["identifiable"] == false);
+  CHECK(result.summary["joint"]["rank"] == 1);
+  bool said = false;
+  for (const auto& s : result.report.sections)
+    for (const auto& n : s.notes) said = said || n.find("NOT unique") != std::string::npos;
+  CHECK(said);
+  // y1 = 24.6 is the line μs = (14.6 − 30 μr)/20: μs from 0.355 (μr 0.25) to 0.655 (μr 0.05).
+  const auto& p = result.parameters.get("powder-powder.static_friction");
+  REQUIRE(p.interval.has_value());
+  CHECK_FALSE(p.uncertainty.has_value());
+  CHECK(p.interval->kind.find("solution-set range") != std::string::npos);
+  MESSAGE(fmt::format("mu_s range over the solution set: [{:.4f}, {:.4f}]", p.interval->low, p.interval->high));
+  CHECK(p.interval->low < 0.36);
+  CHECK(p.interval->low > 0.3);
+  CHECK(p.interval->high > 0.65);
+  CHECK(p.interval->high < 0.7);
+}
+
+TEST_CASE("joint stage config errors name the field") {
+  auto expect_field = [](json j, const std::string& field) {
+    try {
+      (void)calib::campaign_from_json(j);
+      FAIL("expected an InputError for ", field);
+    } catch (const core::InputError& e) {
+      CHECK(e.field() == field);
+    }
+  };
+  json j = joint_campaign();
+  j["joint"]["colour"] = 1;
+  expect_field(j, "joint.colour");
+  j = joint_campaign();
+  j["joint"]["tests"][1].erase("measured");
+  expect_field(j, "joint.tests[1].measured");
+  j = joint_campaign();
+  j["joint"]["factors"][0]["low"] = 0.8;
+  expect_field(j, "joint.factors[0].high");
+  j = joint_campaign();
+  j["joint"]["design"] = "latin";
+  expect_field(j, "joint.design");
+  j = joint_campaign();
+  j["joint"]["factors"].erase(2);  // Box-Behnken needs three
+  expect_field(j, "joint.design");
+  j = joint_campaign();
+  j["joint"]["tests"][2]["test"] = "y1";
+  expect_field(j, "joint.tests[2].test");
+  j = joint_campaign();
+  j["joint"]["tests"][0]["measured"].erase("spread");
+  j["joint"]["center_points"] = 1;  // no replicates to take the default spread from
+  expect_field(j, "joint.center_points");
+  j = joint_campaign();
+  j["joint"]["tests"][0]["test"] = "incline";  // a DEM test whose materials are not given
+  expect_field(j, "joint.tests[0].test");
+}
+
+TEST_CASE("a single-factor inversion reports u = sigma_y / |f'| and its 95 % interval") {
+  json j = identity_campaign();
+  j["single_factor"][0]["measured"]["spread"] = 0.3;  // mm; the fit is exact (no noise), slope 30 mm per unit
+  j.erase("screening");
+  const auto result = run(j);
+  const auto& p = result.parameters.get("seed-powder.restitution");
+  REQUIRE(p.uncertainty.has_value());
+  CHECK(*p.uncertainty == doctest::Approx(0.01).epsilon(1e-4));
+  REQUIRE(p.interval.has_value());
+  CHECK(p.interval->low == doctest::Approx(p.value - 1.96 * 0.01).epsilon(1e-3));
+  CHECK(p.interval->high == doctest::Approx(p.value + 1.96 * 0.01).epsilon(1e-3));
+  CHECK(result.summary["single_factor"][0]["uncertainty"].get<double>() == doctest::Approx(0.01).epsilon(1e-4));
+}
+
+TEST_CASE("a multi-factor surface inversion reports each factor's range over the solution set") {
+  const auto result = run(identity_campaign());
+  for (const char* name : {"powder-powder.static_friction", "powder-powder.rolling_friction", "powder-powder.surface_energy"}) {
+    const auto& p = result.parameters.get(name);
+    REQUIRE(p.interval.has_value());
+    CHECK(p.interval->kind.find("solution-set range") != std::string::npos);
+    CHECK(p.interval->low <= p.value);
+    CHECK(p.interval->high >= p.value);
+    CHECK(p.interval->high > p.interval->low);
+    MESSAGE(fmt::format("{} = {:.4f}, range [{:.4f}, {:.4f}]", name, p.value, p.interval->low, p.interval->high));
+  }
+  // The summary carries what the response-surface figures need.
+  const auto& s = result.summary["surface"];
+  CHECK(s["factors"].size() == 3);
+  CHECK(s["design_coded"].size() == s["y"].size());
+  CHECK(s["residuals"].size() == s["y"].size());
+  CHECK(s["calibrated_coded"].size() == 3);
+  CHECK(s["coefficients"].size() == 10);
+  CHECK(s["measured"].get<double>() == doctest::Approx(41.69));
 }

@@ -22,6 +22,7 @@
 #include "demcal/stats/anova.hpp"
 #include "demcal/stats/curve_fit.hpp"
 #include "demcal/stats/response_model.hpp"
+#include "demcal/stats/uncertainty.hpp"
 
 namespace demcal::calib {
 
@@ -126,7 +127,7 @@ std::vector<lab::Responses> run_plainly(const std::vector<RunRequest>& requests,
 
 CampaignConfig campaign_from_json(const json& j) {
   check_keys(j, "", {"schema", "name", "profile", "seed", "scaling_factor", "fixed", "tests", "identity_tests",
-                     "single_factor", "screening", "steepest_ascent", "box_behnken", "verification", "jobs", "reference"});
+                     "single_factor", "screening", "steepest_ascent", "box_behnken", "joint", "verification", "jobs", "reference"});
   CampaignConfig c;
   if (get<std::string>(j, "schema", "config", "") != campaign_schema)
     throw InputError("schema", fmt::format("must be \"{}\"", campaign_schema));
@@ -220,6 +221,45 @@ CampaignConfig campaign_from_json(const json& j) {
     c.box_behnken.center_points = get<int>(s, "center_points", "box_behnken", 5);
     core::require_in_range("box_behnken.center_points", static_cast<long long>(c.box_behnken.center_points), 1, 20);
   }
+  if (j.contains("joint")) {
+    const json& s = j["joint"];
+    JointStage& js = c.joint;
+    check_keys(s, "joint", {"tests", "factors", "design", "center_points", "enabled"});
+    js.enabled = get<bool>(s, "enabled", "joint", true);
+    if (!s.contains("tests") || !s["tests"].is_array() || s["tests"].empty())
+      throw InputError("joint.tests", "is required: an array of {\"test\", \"measured\"}, one per response");
+    std::set<std::string> seen;
+    for (std::size_t k = 0; k < s["tests"].size(); ++k) {
+      const std::string field = fmt::format("joint.tests[{}]", k);
+      const json& t = s["tests"][k];
+      check_keys(t, field, {"test", "measured"});
+      JointResponse r;
+      r.test = text(t, "test", field);
+      if (!seen.insert(r.test).second) throw InputError(field + ".test", fmt::format("'{}' is listed twice", r.test));
+      if (!t.contains("measured")) throw InputError(field + ".measured", "is required: the lab value this response is calibrated to");
+      r.measured = measurement_from(t["measured"], field + ".measured");
+      js.tests.push_back(r);
+    }
+    if (!s.contains("factors")) throw InputError("joint.factors", "is required");
+    js.factors = doe::factors_from_json(s["factors"], "joint.factors");
+    for (std::size_t f = 0; f < js.factors.size(); ++f) {
+      check_range_in_quantity(js.factors[f], fmt::format("joint.factors[{}]", f));
+      calibrated.insert(js.factors[f].name);
+    }
+    js.design = get<std::string>(s, "design", "joint", "box_behnken");
+    if (js.design != "box_behnken" && js.design != "ccd")
+      throw InputError("joint.design", fmt::format("'{}' is not a design; allowed: box_behnken (3-7 factors), ccd (2 or more)", js.design));
+    if (js.factors.size() < 2)
+      throw InputError("joint.factors", "needs at least 2 factors (one factor is a single_factor stage)");
+    if (js.design == "box_behnken" && (js.factors.size() < 3 || js.factors.size() > 7))
+      throw InputError("joint.design", fmt::format("box_behnken needs 3-7 factors, got {}; use \"ccd\"", js.factors.size()));
+    js.center_points = get<int>(s, "center_points", "joint", 3);
+    core::require_in_range("joint.center_points", static_cast<long long>(js.center_points), 1, 20);
+    for (const auto& r : js.tests)
+      if (r.measured.spread == 0 && js.center_points < 2)
+        throw InputError("joint.center_points", fmt::format("must be >= 2 when a test's measured.spread is not stated ('{}'): "
+                                                            "the spread then defaults to the scatter of the centre runs", r.test));
+  }
   if (j.contains("verification")) {
     const json& s = j["verification"];
     check_keys(s, "verification", {"replicates", "seed_offset"});
@@ -242,6 +282,7 @@ CampaignConfig campaign_from_json(const json& j) {
   std::vector<std::pair<std::string, std::string>> uses;  // (field, test)
   for (std::size_t k = 0; k < c.single_factor.size(); ++k) uses.push_back({fmt::format("single_factor[{}].test", k), c.single_factor[k].test});
   if (c.screening.enabled) uses.push_back({"screening.test", c.screening.test});
+  for (std::size_t k = 0; k < c.joint.tests.size(); ++k) uses.push_back({fmt::format("joint.tests[{}].test", k), c.joint.tests[k].test});
   for (const auto& [field, test] : uses) {
     const bool identity = c.identity_tests.count(test) > 0;
     const json cfg = identity ? c.identity_tests.at(test) : (c.test_configs.count(test) ? c.test_configs.at(test) : json::object());
@@ -272,6 +313,57 @@ CampaignConfig read_campaign(const std::string& path) {
 namespace {
 
 std::string fixed(double v, int digits = 4) { return fmt::format("{:.{}g}", v, digits); }
+
+core::ReportTable anova_table(const stats::AnovaTable& qa, std::string title) {
+  core::ReportTable qt{std::move(title), {"source", "SS", "df", "MS", "F", "p"}, {}};
+  auto add_row = [&](const stats::AnovaRow& r) {
+    qt.rows.push_back({r.source, fixed(r.ss), std::to_string(r.df), fixed(r.ms), std::isfinite(r.f) ? fixed(r.f) : "",
+                       std::isfinite(r.p) ? fixed(r.p, 3) : ""});
+  };
+  add_row(qa.model);
+  for (const auto& r : qa.terms) add_row(r);
+  add_row(qa.residual);
+  if (qa.lack_of_fit) add_row(*qa.lack_of_fit);
+  if (qa.pure_error) add_row(*qa.pure_error);
+  add_row(qa.total);
+  return qt;
+}
+
+std::string fit_quality(const stats::AnovaTable& qa) {
+  const std::string lof = qa.lack_of_fit ? fmt::format("lack of fit p = {:.3g} ({})", qa.lack_of_fit->p,
+                                                       qa.lack_of_fit->p < 0.05 ? "significant: the quadratic misses structure" : "not significant")
+                                         : "no lack-of-fit test (no replicated points)";
+  return fmt::format("R^2 = {:.4f}, adjusted {:.4f}, predicted {:.4f}; {}.", qa.r2, qa.adj_r2, qa.pred_r2, lof);
+}
+
+std::vector<double> to_vector(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
+
+// What a response-surface figure needs (io/campaign_figures.cpp draws it): the quadratic in coded
+// units, its box, the design points with their responses, fitted values and residuals, the
+// calibrated point and the measured value.
+json surface_summary(const stats::FittedModel& quad, const doe::Coding& c, const Eigen::VectorXd& calibrated_coded,
+                     double measured, const std::string& test, const std::string& response, const std::string& unit) {
+  json s{{"test", test}, {"response", response}, {"unit", unit}, {"model", "quadratic"}, {"factors", c.names()},
+         {"measured", measured}, {"coefficients", to_vector(quad.coefficients)}, {"y", to_vector(quad.y)},
+         {"fitted", to_vector(quad.fitted)}, {"residuals", to_vector(quad.residuals)},
+         {"calibrated_coded", to_vector(calibrated_coded)}, {"calibrated", to_vector(c.point_to_natural(calibrated_coded))}};
+  for (std::size_t f = 0; f < c.size(); ++f) {
+    s["low"].push_back(c.factor(f).low);
+    s["high"].push_back(c.factor(f).high);
+  }
+  s["design_coded"] = json::array();
+  for (Eigen::Index r = 0; r < quad.x.rows(); ++r) s["design_coded"].push_back(to_vector(quad.x.row(r).transpose()));
+  return s;
+}
+
+// A 1 × 1 (or k × 1) inverse-prediction uncertainty: x̂ from one fitted response.
+stats::InverseUncertainty one_response_uncertainty(const Eigen::VectorXd& x, const Eigen::RowVectorXd& slope, double sigma, double se, int df) {
+  return stats::inverse_uncertainty(x, Eigen::MatrixXd(slope), {{sigma, se, df}});
+}
+
+core::Interval confidence_interval(const stats::InverseUncertainty& u, Eigen::Index i, const std::string& how) {
+  return {u.low[i], u.high[i], fmt::format("95% confidence ({}; coverage factor {:.3g})", how, u.coverage_factor)};
+}
 
 struct Chain {
   const CampaignConfig& config;
@@ -316,12 +408,15 @@ struct Chain {
     return campaign_test_factory(config)(r.test, r.config)->responses().front();
   }
 
-  void set(const std::string& name, double value, const std::string& stage, double low, double high) {
+  void set(const std::string& name, double value, const std::string& stage, double low, double high,
+           std::optional<double> uncertainty = {}, std::optional<core::Interval> interval = {}) {
     core::Parameter p = parameter(name, value, name);
     p.source = "calibrated";
     p.stage = stage;
     p.low = low;
     p.high = high;
+    p.uncertainty = uncertainty;
+    p.interval = interval;
     current.set(p);
   }
 
@@ -363,10 +458,27 @@ struct Chain {
     const auto roots = stats::invert_curve(fit, target);
     const double lo = x.minCoeff(), hi = x.maxCoeff(), mid = 0.5 * (lo + hi);
     double chosen = mid;
-    std::string how;
+    std::string how, uncertainty_note;
+    std::optional<double> u_x;
+    std::optional<core::Interval> interval;
     if (!roots.empty()) {
       chosen = *std::min_element(roots.begin(), roots.end(), [&](double a, double b) { return std::abs(a - mid) < std::abs(b - mid); });
       how = fmt::format("{} = {} inverts the fit to the measured {} {}", st.parameter, fixed(chosen), fixed(target), st.measured.unit);
+      const double sigma = st.measured.spread * st.measured.per_si, se = fit.prediction_se(chosen);
+      const auto u = one_response_uncertainty(Eigen::VectorXd::Constant(1, chosen), Eigen::RowVectorXd::Constant(1, fit.derivative(chosen)),
+                                              sigma, se, fit.df_residual);
+      if (u.identifiable) {
+        u_x = u.standard_uncertainty[0];
+        interval = confidence_interval(u, 0, "inverse prediction from the curve fit");
+        uncertainty_note = fmt::format("Uncertainty: u = sqrt(sigma_y^2 + se_fit^2)/|f'| = sqrt({}^2 + {}^2)/{} = {}; 95 % interval [{}, {}] "
+                                       "(t with {} effective df){}{}.", fixed(sigma, 3), fixed(std::isfinite(se) ? se : 0.0, 3),
+                                       fixed(std::abs(fit.derivative(chosen)), 4), fixed(*u_x, 3), fixed(interval->low), fixed(interval->high),
+                                       std::isfinite(u.dof) ? fixed(u.dof, 3) : "infinite",
+                                       sigma == 0 ? "; the measured spread is not stated, so only the fit's error enters" : "",
+                                       u.fit_error_known ? "" : "; the fit has no residual df, so its error is unknown and left out");
+      } else {
+        uncertainty_note = "Uncertainty: the fit is flat at the solution (f' = 0): no interval.";
+      }
     } else {
       Eigen::Index best = 0;
       (y.array() - target).abs().minCoeff(&best);
@@ -374,8 +486,9 @@ struct Chain {
       how = fmt::format("the measured {} {} is NOT reached by the fit inside [{}, {}]; kept the swept value with the closest "
                         "response, {} = {}", fixed(target), st.measured.unit, fixed(lo), fixed(hi), st.parameter, fixed(chosen));
     }
-    set(st.parameter, chosen, fmt::format("single-factor sweep of {} ({} fit)", st.test, stats::to_string(form)), lo, hi);
+    set(st.parameter, chosen, fmt::format("single-factor sweep of {} ({} fit)", st.test, stats::to_string(form)), lo, hi, u_x, interval);
     core::ReportSection sec{stage, {}, {table}, {fmt::format("Fit: {} (R^2 = {:.4f}).", fit.equation(), fit.r2), how}};
+    if (!uncertainty_note.empty()) sec.notes.push_back(uncertainty_note);
     result.report.sections.push_back(sec);
     result.summary["single_factor"].push_back({{"test", st.test},
                                                {"parameter", st.parameter},
@@ -388,7 +501,9 @@ struct Chain {
                                                {"r2", fit.r2},
                                                {"measured", target},
                                                {"reached", !roots.empty()},
-                                               {"calibrated", chosen}});
+                                               {"calibrated", chosen},
+                                               {"uncertainty", u_x ? json(*u_x) : json(nullptr)},
+                                               {"interval", interval ? json::array({interval->low, interval->high}) : json(nullptr)}});
     say(stage, how);
   }
 
@@ -535,72 +650,244 @@ struct Chain {
     const Eigen::VectorXd ys = Eigen::Map<const Eigen::VectorXd>(y_s.data(), static_cast<Eigen::Index>(y_s.size()));
     const auto quad = stats::fit(stats::ResponseModel::of_order(lc.names(), stats::ModelOrder::quadratic), surface.coded(), ys);
     const auto qa = stats::anova(quad);
-    core::ReportTable qt{"Response-surface ANOVA (quadratic, coded units)", {"source", "SS", "df", "MS", "F", "p"}, {}};
-    auto add_row = [&](const stats::AnovaRow& r) {
-      qt.rows.push_back({r.source, fixed(r.ss), std::to_string(r.df), fixed(r.ms), std::isfinite(r.f) ? fixed(r.f) : "",
-                         std::isfinite(r.p) ? fixed(r.p, 3) : ""});
-    };
-    add_row(qa.model);
-    for (const auto& r : qa.terms) add_row(r);
-    add_row(qa.residual);
-    if (qa.lack_of_fit) add_row(*qa.lack_of_fit);
-    if (qa.pure_error) add_row(*qa.pure_error);
-    add_row(qa.total);
-    std::string lof = qa.lack_of_fit ? fmt::format("lack of fit p = {:.3g} ({})", qa.lack_of_fit->p,
-                                                   qa.lack_of_fit->p < 0.05 ? "significant: the quadratic misses structure" : "not significant")
-                                     : "no lack-of-fit test (no replicated points)";
-    result.report.sections.push_back({"Response surface (" + surface.kind() + ")", {}, {qt},
-                                      {fmt::format("R^2 = {:.4f}, adjusted {:.4f}, predicted {:.4f}; {}.", qa.r2, qa.adj_r2, qa.pred_r2, lof)}});
-    result.summary["surface"] = {{"y", y_s}, {"r2", qa.r2}, {"factors", lc.names()},
-                                 {"coefficients", std::vector<double>(quad.coefficients.data(), quad.coefficients.data() + quad.coefficients.size())}};
+    result.report.sections.push_back({"Response surface (" + surface.kind() + ")", {}, {anova_table(qa, "Response-surface ANOVA (quadratic, coded units)")},
+                                      {fit_quality(qa)}});
 
     // Stage 5: inversion to the measured value.
     InversionOptions io;
     io.seed = config.seed;
     io.tolerance = std::max(1e-6, 1e-3 * std::abs(target));
-    const InversionResult inv = invert({model_target(response, quad, target)}, static_cast<int>(lc.size()), io);
+    ResponseTarget rt = model_target(response, quad, target);
+    rt.spread = sc.measured.spread * per_si;
+    const InversionResult inv = invert({rt}, static_cast<int>(lc.size()), io);
     const Eigen::VectorXd chosen = lc.point_to_natural(inv.chosen);
-    core::ReportTable it{"Inversion to the measured value", {"factor", "calibrated", "solution set min", "solution set max"}, {}};
+    // One factor: a point with a confidence interval; several: a surface of solutions, whose band
+    // within the measurement and fit uncertainty gives each factor's range.
+    std::optional<stats::InverseUncertainty> point;
+    SolutionBand band;
+    if (lc.size() == 1 && inv.target_reached)
+      point = one_response_uncertainty(chosen, quad.gradient(inv.chosen).transpose() / lc.half_range(0), rt.spread,
+                                       quad.prediction_se(inv.chosen), quad.df_residual);
+    else if (inv.target_reached)
+      band = solution_band({rt}, inv, static_cast<int>(lc.size()), io);
+    core::ReportTable it{"Inversion to the measured value", {"factor", "calibrated", "solution set min", "solution set max", "u", "interval"}, {}};
     for (std::size_t f = 0; f < lc.size(); ++f) {
-      set(lc.factor(f).name, chosen[static_cast<Eigen::Index>(f)], "response-surface inversion (" + inv.rule + ")",
-          lc.factor(f).low, lc.factor(f).high);
+      const Eigen::Index fi = static_cast<Eigen::Index>(f);
+      std::optional<double> u;
+      std::optional<core::Interval> iv;
+      if (point && point->identifiable) {
+        u = point->standard_uncertainty[0];
+        iv = confidence_interval(*point, 0, "inverse prediction from the response surface");
+      } else if (band.points > 0) {
+        iv = core::Interval{lc.to_natural(f, band.min[fi]), lc.to_natural(f, band.max[fi]),
+                            "solution-set range (band |y - y*| <= 1.96 sqrt(sigma^2 + se^2); not a confidence interval)"};
+      }
+      set(lc.factor(f).name, chosen[fi], "response-surface inversion (" + inv.rule + ")", lc.factor(f).low, lc.factor(f).high, u, iv);
       const bool has_set = inv.solution_min.size() == static_cast<Eigen::Index>(lc.size());
-      it.rows.push_back({lc.factor(f).name, fixed(chosen[static_cast<Eigen::Index>(f)]),
-                         has_set ? fixed(lc.to_natural(f, inv.solution_min[static_cast<Eigen::Index>(f)])) : "",
-                         has_set ? fixed(lc.to_natural(f, inv.solution_max[static_cast<Eigen::Index>(f)])) : ""});
+      it.rows.push_back({lc.factor(f).name, fixed(chosen[fi]), has_set ? fixed(lc.to_natural(f, inv.solution_min[fi])) : "",
+                         has_set ? fixed(lc.to_natural(f, inv.solution_max[fi])) : "", u ? fixed(*u, 3) : "",
+                         iv ? fmt::format("[{}, {}]", fixed(iv->low), fixed(iv->high)) : ""});
     }
-    result.report.sections.push_back({"Inversion", {}, {it},
-                                      {inv.target_reached ? fmt::format("Predicted {} {} at the chosen point (target {}); {} solutions sampled.",
-                                                                        fixed(inv.predicted.front()), sc.measured.unit, fixed(target), inv.solution_set.size())
-                                                          : fmt::format("The target {} {} is NOT reached inside the surface's box; the best fit predicts {}.",
-                                                                        fixed(target), sc.measured.unit, fixed(inv.predicted.front()))}});
+    std::vector<std::string> notes{inv.target_reached ? fmt::format("Predicted {} {} at the chosen point (target {}); {} solutions sampled.",
+                                                                    fixed(inv.predicted.front()), sc.measured.unit, fixed(target), inv.solution_set.size())
+                                                      : fmt::format("The target {} {} is NOT reached inside the surface's box; the best fit predicts {}.",
+                                                                    fixed(target), sc.measured.unit, fixed(inv.predicted.front()))};
+    if (point) notes.push_back("Interval: one factor, so the inverse is a point; u = sqrt(sigma_y^2 + se_fit^2)/|dy/dx| at the solution, "
+                               "95 % interval with a t coverage factor (Welch-Satterthwaite df).");
+    if (band.points > 0)
+      notes.push_back(fmt::format("Interval: the inverse is a surface of solutions, so each factor's interval is its range over the {} sampled "
+                                  "points of the box whose prediction is within 1.96 sqrt(sigma^2 + se_fit^2) of the measured value "
+                                  "(sigma = {} {}{}); a range over a solution set, not a confidence interval. Joint calibration of "
+                                  "several responses makes it a point.", band.points, fixed(rt.spread, 3), sc.measured.unit,
+                                  rt.spread == 0 ? ", not stated: only the fit's error widens the band" : ""));
+    result.report.sections.push_back({"Inversion", {}, {it}, notes});
     result.summary["inversion"] = {{"reached", inv.target_reached}, {"predicted", inv.predicted.front()}};
+    result.summary["surface"] = surface_summary(quad, lc, inv.chosen, target, sc.test, response, sc.measured.unit);
+    result.summary["surface"]["r2"] = qa.r2;
+    result.summary["surface"]["kind"] = surface.kind();
   }
 
-  void verify() {
+  void joint() {
+    const JointStage& js = config.joint;
+    const doe::Coding coding(js.factors);
+    const doe::Design design = js.design == "ccd" ? doe::central_composite(coding, doe::CcdType::face_centred, js.center_points)
+                                                  : doe::box_behnken(coding, js.center_points);
+    say("joint", fmt::format("{} {} points x {} tests", design.runs(), design.kind(), js.tests.size()));
+    const std::size_t k = coding.size(), m = js.tests.size();
+    core::ReportSection sec{fmt::format("Joint calibration of {} responses ({}, {} points)", m, design.kind(), design.runs()), {}, {}, {}};
+    core::ReportTable runs{"Joint design runs", {"run"}, {}};
+    for (const auto& n : coding.names()) runs.header.push_back(n);
+    const Eigen::MatrixXd nat = design.natural();
+    for (Eigen::Index r = 0; r < nat.rows(); ++r) {
+      runs.rows.push_back({std::to_string(r + 1)});
+      for (Eigen::Index f = 0; f < nat.cols(); ++f) runs.rows.back().push_back(fixed(nat(r, f)));
+    }
+    std::vector<stats::FittedModel> fits;
+    std::vector<ResponseTarget> targets;
+    std::vector<std::string> responses;
+    for (std::size_t t = 0; t < m; ++t) {
+      const JointResponse& jr = js.tests[t];
+      const std::string response = response_of(jr.test);
+      const double per_si = jr.measured.per_si, target = jr.measured.value * per_si;
+      const auto y = run_batch(design_requests(jr.test, coding, nat), response, per_si);
+      const Eigen::VectorXd yv = Eigen::Map<const Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(y.size()));
+      runs.header.push_back(fmt::format("{} ({})", response, jr.measured.unit));
+      for (std::size_t r = 0; r < y.size(); ++r) runs.rows[r].push_back(fixed(y[r]));
+      fits.push_back(stats::fit(stats::ResponseModel::of_order(coding.names(), stats::ModelOrder::quadratic), design.coded(), yv));
+      const auto qa = stats::anova(fits.back());
+      sec.tables.push_back(anova_table(qa, fmt::format("{}: {} ANOVA (quadratic, coded units)", jr.test, response)));
+      // σ_k weights the responses against each other and sets the intervals. Unstated, it is the
+      // scatter of the centre runs: a lab value cannot be known better than the test repeats.
+      double sigma = jr.measured.spread * per_si;
+      std::string sigma_how = "measured spread";
+      if (sigma == 0) {
+        std::vector<double> centre;
+        for (Eigen::Index r = 0; r < design.coded().rows(); ++r)
+          if (design.coded().row(r).cwiseAbs().maxCoeff() < 1e-12) centre.push_back(y[static_cast<std::size_t>(r)]);
+        double mean = 0, ss = 0;
+        for (double v : centre) mean += v / static_cast<double>(centre.size());
+        for (double v : centre) ss += (v - mean) * (v - mean);
+        sigma = centre.size() > 1 ? std::sqrt(ss / static_cast<double>(centre.size() - 1)) : 0.0;
+        sigma_how = fmt::format("not stated: sd of the {} centre runs", centre.size());
+        if (!(sigma > 0))
+          throw InputError(fmt::format("joint.tests[{}].measured.spread", t),
+                           fmt::format("is not stated and the centre runs of '{}' do not scatter; state the lab measurement's spread", jr.test));
+      }
+      sec.notes.push_back(fmt::format("{} ({}): {}; measured {} {}, sigma = {} {} ({}).", jr.test, response, fit_quality(qa), fixed(target),
+                                      jr.measured.unit, fixed(sigma, 3), jr.measured.unit, sigma_how));
+      targets.push_back(model_target(response, fits.back(), target, 1 / (sigma * sigma)));
+      targets.back().spread = sigma;
+      responses.push_back(response);
+    }
+    sec.tables.insert(sec.tables.begin(), runs);
+
+    // x̂ = argmin Σ_k ((ŷ_k − y*_k)/σ_k)²: invert()'s weighted misfit with w_k = 1/σ_k² has the same
+    // minimiser. Its tolerance is 1 % of σ per response, so "reached" means every response is matched.
+    double w_sum = 0;
+    for (const auto& t : targets) w_sum += t.weight;
+    InversionOptions io;
+    io.seed = config.seed;
+    io.tolerance = 0.01 * std::sqrt(static_cast<double>(m) / w_sum);
+    const InversionResult inv = invert(targets, static_cast<int>(k), io);
+    const Eigen::VectorXd x_nat = coding.point_to_natural(inv.chosen);
+    Eigen::MatrixXd J(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(k));
+    std::vector<stats::ResponseUncertainty> ru;
+    double chi2 = 0;
+    for (std::size_t t = 0; t < m; ++t) {
+      const Eigen::VectorXd g = fits[t].gradient(inv.chosen);
+      for (std::size_t f = 0; f < k; ++f) J(static_cast<Eigen::Index>(t), static_cast<Eigen::Index>(f)) = g[static_cast<Eigen::Index>(f)] / coding.half_range(f);
+      ru.push_back({targets[t].spread, fits[t].prediction_se(inv.chosen), fits[t].df_residual});
+      chi2 += std::pow((targets[t].predict(inv.chosen) - targets[t].target) / targets[t].spread, 2);
+    }
+    const stats::InverseUncertainty u = stats::inverse_uncertainty(x_nat, J, ru);
+    const SolutionBand band = u.identifiable ? SolutionBand{} : solution_band(targets, inv, static_cast<int>(k), io);
+    core::ReportTable ct{"Joint calibration", {"factor", "calibrated", "u", "95 % interval"}, {}};
+    json jf = json::array();
+    for (std::size_t f = 0; f < k; ++f) {
+      const Eigen::Index fi = static_cast<Eigen::Index>(f);
+      std::optional<double> uf;
+      std::optional<core::Interval> iv;
+      if (u.identifiable) {
+        uf = u.standard_uncertainty[fi];
+        iv = confidence_interval(u, fi, "joint fit, (J^T W J)^-1");
+      } else if (band.points > 0) {
+        iv = core::Interval{coding.to_natural(f, band.min[fi]), coding.to_natural(f, band.max[fi]),
+                            "solution-set range (not unique; band |y_k - y*_k| <= 1.96 sqrt(sigma_k^2 + se_k^2); not a confidence interval)"};
+      }
+      set(coding.factor(f).name, x_nat[fi], fmt::format("joint calibration to {} responses", m), coding.factor(f).low, coding.factor(f).high, uf, iv);
+      ct.rows.push_back({coding.factor(f).name, fixed(x_nat[fi]), uf ? fixed(*uf, 3) : "",
+                         iv ? fmt::format("[{}, {}]{}", fixed(iv->low), fixed(iv->high), u.identifiable ? "" : " (range)") : ""});
+      jf.push_back({{"name", coding.factor(f).name}, {"calibrated", x_nat[fi]}, {"uncertainty", uf ? json(*uf) : json(nullptr)},
+                    {"interval", iv ? json::array({iv->low, iv->high}) : json(nullptr)}, {"interval_kind", iv ? json(iv->kind) : json(nullptr)}});
+    }
+    sec.tables.push_back(ct);
+    std::string predicted;
+    for (std::size_t t = 0; t < m; ++t)
+      predicted += fmt::format("{}{} {} (measured {})", t ? ", " : "", responses[t], fixed(inv.predicted[t]), fixed(targets[t].target));
+    sec.notes.push_back(fmt::format("Calibrated point minimises sum_k ((y_k(x) - y*_k)/sigma_k)^2 over the design box (NLopt, {} starts): "
+                                    "chi^2 = {:.3g} with {} responses and {} factors; predicted {}.", io.solution_samples + 1, chi2, m, k, predicted));
+    if (u.identifiable)
+      sec.notes.push_back(fmt::format("Intervals: Cov(x) = (J^T W J)^-1, J the Jacobian of the fitted responses at the optimum (natural units), "
+                                      "W = diag(1/(sigma_k^2 + se_k^2)); x +- {:.3g} u ({} df).", u.coverage_factor,
+                                      std::isfinite(u.dof) ? fixed(u.dof, 3) : "normal, infinite"));
+    else
+      sec.notes.push_back(fmt::format("The solution is NOT unique: J^T W J has rank {} < {} factors (fewer independent responses than factors), "
+                                      "so the inverse is still a set of solutions. The point shown is the solution closest to the design centre; "
+                                      "each interval is the factor's range over {} sampled points of the box within the measurement and fit "
+                                      "uncertainty of every response, not a confidence interval.", u.rank, k, band.points));
+    result.report.sections.push_back(sec);
+    json jr = json::array();
+    for (std::size_t t = 0; t < m; ++t) {
+      jr.push_back(surface_summary(fits[t], coding, inv.chosen, targets[t].target, js.tests[t].test, responses[t], js.tests[t].measured.unit));
+      jr.back()["sigma"] = targets[t].spread;
+      jr.back()["r2"] = stats::anova(fits[t]).r2;
+    }
+    result.summary["joint"] = {{"design", design.kind()}, {"factors", jf}, {"responses", jr}, {"identifiable", u.identifiable},
+                               {"rank", u.rank}, {"chi2", chi2}, {"reached", inv.target_reached}};
+    say("joint", u.identifiable ? "calibrated point with intervals" : "solution is not unique (a set)");
+  }
+
+  struct Verified { double mean = 0, sd = 0, error = 0; std::vector<double> y; };
+
+  Verified verify(const std::string& test, const Measurement& m) {
     const VerificationStage& v = config.verification;
-    const std::string test = config.screening.enabled ? config.screening.test : config.single_factor.back().test;
-    const Measurement& m = config.screening.enabled ? config.screening.measured : config.single_factor.back().measured;
     const std::string response = response_of(test);
     std::vector<RunRequest> reqs;
     for (int r = 0; r < v.replicates; ++r) reqs.push_back(request(test, current, config.seed + v.seed_offset + static_cast<std::uint64_t>(r)));
     say("verification", fmt::format("{} runs of {} with new seeds", reqs.size(), test));
-    const auto y = run_batch(reqs, response, m.per_si);
-    double mean = 0, ss = 0;
-    for (double x : y) mean += x / static_cast<double>(y.size());
-    for (double x : y) ss += (x - mean) * (x - mean);
-    const double sd = y.size() > 1 ? std::sqrt(ss / static_cast<double>(y.size() - 1)) : 0.0;
+    Verified out;
+    out.y = run_batch(reqs, response, m.per_si);
+    double ss = 0;
+    for (double x : out.y) out.mean += x / static_cast<double>(out.y.size());
+    for (double x : out.y) ss += (x - out.mean) * (x - out.mean);
+    out.sd = out.y.size() > 1 ? std::sqrt(ss / static_cast<double>(out.y.size() - 1)) : 0.0;
     const double target = m.value * m.per_si;
-    result.verification_mean = mean;
-    result.verification_sd = sd;
-    result.verification_error = std::abs(mean - target) / std::abs(target);
+    out.error = std::abs(out.mean - target) / std::abs(target);
     core::ReportTable t{"Verification runs", {"seed", fmt::format("{} ({})", response, m.unit)}, {}};
-    for (std::size_t r = 0; r < y.size(); ++r) t.rows.push_back({std::to_string(reqs[r].options.seed), fixed(y[r])});
-    result.report.sections.push_back({"Verification", {}, {t},
-                                      {fmt::format("Mean {} ± {} {} against the measured {} {}: relative error {:.2f} %.", fixed(mean),
-                                                   fixed(sd, 3), m.unit, fixed(target), m.unit, 100 * result.verification_error)}});
-    result.summary["verification"] = {{"y", y}, {"mean", mean}, {"sd", sd}, {"measured", target}, {"relative_error", result.verification_error}};
-    say("verification", fmt::format("mean {} ± {} {}, error {:.2f} %", fixed(mean), fixed(sd, 3), m.unit, 100 * result.verification_error));
+    for (std::size_t r = 0; r < out.y.size(); ++r) t.rows.push_back({std::to_string(reqs[r].options.seed), fixed(out.y[r])});
+    result.report.sections.push_back({"Verification: " + test, {}, {t},
+                                      {fmt::format("Mean {} ± {} {} against the measured {} {}: relative error {:.2f} %.", fixed(out.mean),
+                                                   fixed(out.sd, 3), m.unit, fixed(target), m.unit, 100 * out.error)}});
+    say("verification", fmt::format("{}: mean {} ± {} {}, error {:.2f} %", test, fixed(out.mean), fixed(out.sd, 3), m.unit, 100 * out.error));
+    return out;
+  }
+
+  // The chain's main response (screening, else the last sweep, else the first joint test) sets the
+  // campaign's verification figures; every other joint response is verified beside it.
+  void verify_all() {
+    std::vector<std::pair<std::string, Measurement>> checks;
+    if (config.screening.enabled) checks.push_back({config.screening.test, config.screening.measured});
+    else if (!config.single_factor.empty()) checks.push_back({config.single_factor.back().test, config.single_factor.back().measured});
+    if (config.joint.enabled)
+      for (const auto& jr : config.joint.tests)
+        if (checks.empty() || jr.test != checks.front().first) checks.push_back({jr.test, jr.measured});
+    for (std::size_t c = 0; c < checks.size(); ++c) {
+      const Verified v = verify(checks[c].first, checks[c].second);
+      const double target = checks[c].second.value * checks[c].second.per_si;
+      const json j{{"test", checks[c].first}, {"y", v.y}, {"mean", v.mean}, {"sd", v.sd}, {"measured", target}, {"relative_error", v.error}};
+      if (c == 0) {
+        result.verification_mean = v.mean, result.verification_sd = v.sd, result.verification_error = v.error;
+        result.summary["verification"] = j;
+      } else {
+        result.summary["verification_other"].push_back(j);
+      }
+    }
+  }
+
+  // One table of every calibrated parameter with its uncertainty and interval.
+  void calibrated_table() {
+    core::ReportTable t{"Calibrated parameters", {"parameter", "value", "unit", "u", "interval", "interval kind", "stage"}, {}};
+    for (const auto& p : current.parameters) {
+      if (p.source != "calibrated") continue;
+      t.rows.push_back({p.name, fixed(p.value), p.unit, p.uncertainty ? fixed(*p.uncertainty, 3) : "",
+                        p.interval ? fmt::format("[{}, {}]", fixed(p.interval->low), fixed(p.interval->high)) : "",
+                        p.interval ? p.interval->kind : "", p.stage});
+    }
+    result.report.sections.push_back({"Calibrated parameters", {}, {t},
+                                      {"u is one standard uncertainty (first order: measurement spread and the fit's standard error at the "
+                                       "solution, propagated through the fitted response's slope); a confidence interval is the estimate "
+                                       "+- t u; a solution-set range is where the parameter may lie on a surface of solutions and is not a "
+                                       "confidence interval. Parameters without either were not found by inverting a fit."}});
   }
 };
 
@@ -619,7 +906,9 @@ CampaignResult run_campaign(const CampaignConfig& config, const BatchRunner& run
   chain.result.report.title = fmt::format("demcal calibration campaign '{}' ({} profile, seed {})", config.name, config.profile, config.seed);
   for (const auto& st : config.single_factor) chain.single_factor(st);
   if (config.screening.enabled) chain.screening_and_surface();
-  if (config.screening.enabled || !config.single_factor.empty()) chain.verify();
+  if (config.joint.enabled) chain.joint();
+  chain.verify_all();
+  chain.calibrated_table();
 
   if (!config.reference.empty()) {
     core::ReportSection sec{"Calibrated parameters beside the reference", {}, {}, {}};

@@ -14,9 +14,12 @@ using core::InputError;
 
 ResponseTarget model_target(std::string name, const stats::FittedModel& model, double target,
                             double weight) {
-  return ResponseTarget{std::move(name),
-                        [model](const Eigen::VectorXd& x) { return model.predict(x); }, target,
-                        weight};
+  ResponseTarget t{std::move(name), [model](const Eigen::VectorXd& x) { return model.predict(x); }, target, weight, 0, {}};
+  t.prediction_se = [model](const Eigen::VectorXd& x) {
+    const double se = model.prediction_se(x);
+    return std::isfinite(se) ? se : 0.0;
+  };
+  return t;
 }
 
 const char* to_string(SelectionRule r) {
@@ -164,6 +167,36 @@ InversionResult invert(const std::vector<ResponseTarget>& targets, int k,
     }
   }
   return r;
+}
+
+SolutionBand solution_band(const std::vector<ResponseTarget>& targets, const InversionResult& inv, int k,
+                           const InversionOptions& options, double z, int samples) {
+  const auto inside = [&](const Eigen::VectorXd& x) {
+    for (const auto& t : targets) {
+      const double se = t.prediction_se ? t.prediction_se(x) : 0.0;
+      if (std::abs(t.predict(x) - t.target) > z * std::sqrt(t.spread * t.spread + se * se) + 1e-12 * std::abs(t.target)) return false;
+    }
+    return true;
+  };
+  SolutionBand b;
+  b.z = z;
+  b.min = Eigen::VectorXd::Constant(k, std::nan(""));
+  b.max = b.min;
+  const auto add = [&](const Eigen::VectorXd& x) {
+    if (!inside(x)) return;
+    b.min = b.points ? Eigen::VectorXd(b.min.cwiseMin(x)) : x;
+    b.max = b.points ? Eigen::VectorXd(b.max.cwiseMax(x)) : x;
+    ++b.points;
+  };
+  for (const auto& x : inv.solution_set) add(x);
+  std::mt19937_64 rng(options.seed + 1);
+  std::uniform_real_distribution<double> u(-options.bound, options.bound);
+  Eigen::VectorXd x(k);
+  for (int s = 0; s < samples; ++s) {
+    for (int i = 0; i < k; ++i) x[i] = u(rng);
+    add(x);
+  }
+  return b;
 }
 
 }  // namespace demcal::calib

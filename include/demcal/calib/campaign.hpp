@@ -1,6 +1,7 @@
 // A calibration campaign: the paper's chain (single-factor sweeps → Plackett–Burman screening → steepest
 // ascent → Box–Behnken → inversion → verification) from one config, ending in a calibrated parameter set.
 // Relative verification error ε = |ȳ_verify − y*| / y*, ȳ the mean of the verification runs (response units).
+// Joint stage: x̂ = argmin_x Σ_k ((ŷ_k(x) − y*_k)/σ_k)² over the design box, Cov(x̂) = (JᵀWJ)⁻¹ (stats/uncertainty.hpp).
 #pragma once
 #include <cstdint>
 #include <functional>
@@ -57,6 +58,22 @@ struct BoxBehnkenStage {
   bool enabled = true;
 };
 
+// One response of the joint stage: a test and the lab value it is calibrated to.
+struct JointResponse {
+  std::string test;
+  Measurement measured;  // spread 0 = not stated: σ then defaults to the scatter of the centre runs
+};
+
+// Several tests run at every point of one response-surface design over the same factors; each gets
+// its own quadratic, and the factors are calibrated to all measured values at once.
+struct JointStage {
+  std::vector<JointResponse> tests;
+  std::vector<doe::Factor> factors;
+  std::string design = "box_behnken";  // "box_behnken" (3–7 factors) | "ccd" (face-centred, ≥ 2)
+  int center_points = 3;
+  bool enabled = false;
+};
+
 struct VerificationStage {
   int replicates = 5;
   std::uint64_t seed_offset = 1000;  // verification seeds are seed + offset + r: new seeds
@@ -74,6 +91,7 @@ struct CampaignConfig {
   ScreeningStage screening;
   AscentStage ascent;
   BoxBehnkenStage box_behnken;
+  JointStage joint;
   VerificationStage verification;
   int jobs = 1;
   // Reference values to set the calibrated ones beside, as printed (e.g. the paper's "0.246").
