@@ -17,6 +17,7 @@
 #include "demcal/calib/executor.hpp"
 #include "demcal/calib/run_store.hpp"
 #include "demcal/core/error.hpp"
+#include "demcal/io/campaign_figures.hpp"
 #include "demcal/io/plot.hpp"
 #include "demcal/io/report_output.hpp"
 
@@ -98,73 +99,6 @@ std::vector<std::string> write_tables(const core::Report& report, const std::fil
   return written;
 }
 
-// Plots of the stages; skipped (with a note) when gnuplot is missing.
-std::vector<std::string> write_plots(const nlohmann::json& summary, const std::filesystem::path& dir) {
-  std::vector<std::string> written;
-  if (!io::gnuplot_available()) return written;
-  std::filesystem::create_directories(dir / "figures");
-  if (summary.contains("single_factor"))
-    for (const auto& st : summary["single_factor"]) {
-      io::LinePlot p;
-      p.title = fmt::format("{}: {} against {}", st["test"].get<std::string>(), st["response"].get<std::string>(),
-                            st["parameter"].get<std::string>());
-      p.xlabel = st["parameter"];
-      p.ylabel = fmt::format("{} ({})", st["response"].get<std::string>(), st["unit"].get<std::string>());
-      io::Series runs{"virtual test", {}, {}, io::Series::Style::points}, fit{st["fit"], {}, {}, io::Series::Style::lines};
-      for (const auto& r : st["runs"]) {
-        runs.x.push_back(r["x"]);
-        runs.y.push_back(r["y"]);
-      }
-      const std::vector<double> c = st["coefficients"];
-      const double lo = runs.x.front(), hi = runs.x.back();
-      for (int k = 0; k <= 50; ++k) {
-        const double x = lo + (hi - lo) * k / 50.0;
-        // Polynomial forms only (the campaign's default); other forms are shown by their points.
-        if (st["form"] == "linear" || st["form"] == "quadratic" || st["form"] == "cubic") {
-          double y = 0, xp = 1;
-          for (double ck : c) {
-            y += ck * xp;
-            xp *= x;
-          }
-          fit.x.push_back(x);
-          fit.y.push_back(y);
-        }
-      }
-      p.series = {runs};
-      if (!fit.x.empty()) p.series.push_back(fit);
-      p.horizontal_lines = {st["measured"]};
-      p.horizontal_label = "measured";
-      written.push_back(io::plot(p, (dir / "figures" / ("sweep_" + st["test"].get<std::string>())).string()));
-    }
-  if (summary.contains("screening")) {
-    io::BarPlot b;
-    b.title = "Plackett-Burman screening: effects";
-    b.xlabel = "effect (response units)";
-    for (const auto& e : summary["screening"]["effects"]) {
-      b.labels.push_back(e["factor"].get<std::string>() + (e["significant"].get<bool>() ? " *" : ""));
-      b.values.push_back(std::abs(e["effect"].get<double>()));
-    }
-    written.push_back(io::plot(b, (dir / "figures" / "screening_pareto").string()));
-  }
-  if (summary.contains("verification")) {
-    io::LinePlot p;
-    p.title = "Verification runs at the calibrated point";
-    p.xlabel = "run";
-    p.ylabel = "response";
-    io::Series s{"runs", {}, {}, io::Series::Style::points};
-    const std::vector<double> y = summary["verification"]["y"];
-    for (std::size_t k = 0; k < y.size(); ++k) {
-      s.x.push_back(static_cast<double>(k + 1));
-      s.y.push_back(y[k]);
-    }
-    p.series = {s};
-    p.horizontal_lines = {summary["verification"]["measured"]};
-    p.horizontal_label = "measured";
-    written.push_back(io::plot(p, (dir / "figures" / "verification").string()));
-  }
-  return written;
-}
-
 }  // namespace
 
 void add_calibrate_command(CLI::App& app) {
@@ -198,18 +132,20 @@ void add_calibrate_command(CLI::App& app) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     core::write_parameter_set(result.parameters, (out / "parameters.json").string());
+    std::vector<io::Figure> figures;
+    if (!a->no_plots && io::gnuplot_available()) figures = io::campaign_figures(result.summary, (out / "figures").string());
     std::ostringstream md;
     io::write_markdown(result.report, md);
-    write_text(out / "report.md", md.str() + fmt::format("\nWall time {:.1f} s with {} job(s); {} runs in the store {}.\n", wall,
-                                                         eo.jobs, store.count(), a->store.empty() ? (out / "runs.db").string() : a->store));
+    const std::string figure_md = figures.empty() ? (a->no_plots ? "" : "\n## Figures\n\nNone: gnuplot is not installed.\n")
+                                                  : "\n## Figures\n\n" + io::figure_links(figures, out.string());
+    write_text(out / "report.md", md.str() + figure_md + fmt::format("\nWall time {:.1f} s with {} job(s); {} runs in the store {}.\n", wall,
+                                                                     eo.jobs, store.count(), a->store.empty() ? (out / "runs.db").string() : a->store));
     write_text(out / "report.json", io::to_json(result.report).dump(2) + "\n");
     write_text(out / "summary.json", result.summary.dump(2) + "\n");
     const auto tables = write_tables(result.report, out);
-    std::vector<std::string> figures;
-    if (!a->no_plots) figures = write_plots(result.summary, out);
     std::cout << fmt::format("calibrated parameter set: {}\nreport: {}\n", (out / "parameters.json").string(), (out / "report.md").string());
     std::cout << fmt::format("tables: {} CSV files in {}\n", tables.size(), (out / "tables").string());
-    for (const auto& f : figures) std::cout << "figure: " << f << "\n";
+    for (const auto& f : figures) std::cout << "figure: " << f.path << "\n";
     std::cout << fmt::format("verification: {:.5g} +- {:.3g}, relative error {:.2f} %; wall time {:.1f} s\n", result.verification_mean,
                              result.verification_sd, 100 * result.verification_error, wall);
   });

@@ -120,6 +120,16 @@ std::string plot(const ContourPlot& p, const std::string& stem) {
     marked = fmt::format(", {} with lines lw 3 lc rgb 'black' title {}", quoted(stem + ".marked"),
                          quoted(fmt::format("{:.4g}", p.marked_levels.front())));
   }
+  // Scatter layers in files of their own, so that the SVG pass (replot) reads them again.
+  const auto layer = [&](const std::vector<std::pair<double, double>>& xy, const std::string& ext, const std::string& style,
+                         const std::string& title) -> std::string {
+    if (xy.empty()) return "";
+    std::ofstream d(stem + ext);
+    for (const auto& [x, y] : xy) d << fmt::format("{:.10g} {:.10g}\n", x, y);
+    return fmt::format(", {} with points {} title {}", quoted(stem + ext), style, quoted(title));
+  };
+  marked += layer(p.points, ".points", "pt 7 ps 1.1 lc rgb 'black'", p.points_title);
+  marked += layer(p.marks, ".marks", "pt 2 ps 2.5 lw 3 lc rgb 'red'", p.marks_title);
   body += fmt::format(
       "unset contour\nset surface\nset xrange [{}:{}]\nset yrange [{}:{}]\nset palette rgb 33,13,10\nset key outside bottom\n"
       "plot {} using 1:2:3 with image notitle, {} with lines lc rgb 'white' notitle{}\n",

@@ -33,6 +33,10 @@ struct ContourPlot {  // z = f(x, y) on a grid, with labelled contour lines over
   int grid = 41;
   std::function<double(double, double)> f;
   std::vector<double> marked_levels;  // drawn as a thick contour (e.g. the measured value)
+  std::vector<std::pair<double, double>> points;  // e.g. design points, drawn as dots
+  std::string points_title;
+  std::vector<std::pair<double, double>> marks;   // e.g. the calibrated point, drawn as a cross
+  std::string marks_title;
 };
 
 // True if gnuplot can be run; plotting functions throw std::runtime_error otherwise.

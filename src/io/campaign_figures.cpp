@@ -1,0 +1,160 @@
+#include "demcal/io/campaign_figures.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fmt/format.h>
+
+#include "demcal/io/plot.hpp"
+#include "demcal/stats/distributions.hpp"
+#include "demcal/stats/response_model.hpp"
+
+namespace demcal::io {
+
+using nlohmann::json;
+
+namespace {
+
+std::vector<double> vec(const json& j) { return j.get<std::vector<double>>(); }
+
+// A fitted-curve figure of a single-factor sweep (polynomial forms are drawn, others by their points).
+Figure sweep_figure(const json& st, const std::string& dir) {
+  LinePlot p;
+  p.title = fmt::format("{}: {} against {}", st["test"].get<std::string>(), st["response"].get<std::string>(), st["parameter"].get<std::string>());
+  p.xlabel = st["parameter"];
+  p.ylabel = fmt::format("{} ({})", st["response"].get<std::string>(), st["unit"].get<std::string>());
+  Series runs{"virtual test", {}, {}, Series::Style::points}, fit{st["fit"], {}, {}, Series::Style::lines};
+  for (const auto& r : st["runs"]) {
+    runs.x.push_back(r["x"]);
+    runs.y.push_back(r["y"]);
+  }
+  const std::vector<double> c = st["coefficients"];
+  const double lo = runs.x.front(), hi = runs.x.back();
+  if (st["form"] == "linear" || st["form"] == "quadratic" || st["form"] == "cubic")
+    for (int k = 0; k <= 50; ++k) {
+      const double x = lo + (hi - lo) * k / 50.0;
+      double y = 0, xp = 1;
+      for (double ck : c) y += ck * xp, xp *= x;
+      fit.x.push_back(x);
+      fit.y.push_back(y);
+    }
+  p.series = {runs};
+  if (!fit.x.empty()) p.series.push_back(fit);
+  p.horizontal_lines = {st["measured"]};
+  p.horizontal_label = "measured";
+  return {plot(p, dir + "/sweep_" + st["test"].get<std::string>()), "Sweep of " + st["parameter"].get<std::string>() + ": runs and fit"};
+}
+
+}  // namespace
+
+std::vector<Figure> surface_figures(const json& s, const std::string& stem, const std::string& title) {
+  const std::vector<std::string> names = s["factors"];
+  const std::size_t k = names.size();
+  const std::vector<double> low = vec(s["low"]), high = vec(s["high"]), at = vec(s["calibrated_coded"]), at_nat = vec(s["calibrated"]);
+  std::vector<double> coef = vec(s["coefficients"]);
+  for (double& c : coef) c = std::isnan(c) ? 0.0 : c;  // aliased terms add nothing
+  const Eigen::VectorXd b = Eigen::Map<const Eigen::VectorXd>(coef.data(), static_cast<Eigen::Index>(coef.size()));
+  const stats::ResponseModel model = stats::ResponseModel::of_order(names, stats::ModelOrder::quadratic);
+  const auto predict = [&](const Eigen::VectorXd& x) { return model.model_row(x).dot(b); };
+  const auto to_coded = [&](std::size_t f, double v) { return (2 * v - low[f] - high[f]) / (high[f] - low[f]); };
+  const auto to_natural = [&](std::size_t f, double c) { return 0.5 * (low[f] + high[f]) + 0.5 * c * (high[f] - low[f]); };
+  const std::vector<std::vector<double>> design = s["design_coded"];
+  const std::string zlabel = fmt::format("{} ({})", s["response"].get<std::string>(), s["unit"].get<std::string>());
+  const double measured = s["measured"];
+  std::vector<Figure> out;
+  if (k == 1) {
+    LinePlot p{title + ": fitted quadratic and its runs", names[0], zlabel, {}, {measured}, "measured"};
+    Series runs{"design runs", {}, {}, Series::Style::points}, fit{"quadratic fit", {}, {}, Series::Style::lines};
+    const std::vector<double> y = vec(s["y"]);
+    for (std::size_t r = 0; r < design.size(); ++r) runs.x.push_back(to_natural(0, design[r][0])), runs.y.push_back(y[r]);
+    for (int i = 0; i <= 60; ++i) {
+      const double c = -1 + 2.0 * i / 60;
+      fit.x.push_back(to_natural(0, c));
+      fit.y.push_back(predict(Eigen::VectorXd::Constant(1, c)));
+    }
+    p.series = {runs, fit};
+    out.push_back({plot(p, stem + "_curve"), title + ": fitted curve with the design runs"});
+  }
+  for (std::size_t i = 0; i < k; ++i)
+    for (std::size_t j = i + 1; j < k; ++j) {
+      ContourPlot cp;
+      std::string others;
+      for (std::size_t f = 0; f < k; ++f)
+        if (f != i && f != j) others += fmt::format("{}{} = {:.4g}", others.empty() ? "" : ", ", names[f], at_nat[f]);
+      cp.title = title + (others.empty() ? "" : " (" + others + ")");
+      cp.xlabel = names[i], cp.ylabel = names[j], cp.zlabel = zlabel;
+      cp.x_min = low[i], cp.x_max = high[i], cp.y_min = low[j], cp.y_max = high[j];
+      cp.marked_levels = {measured};
+      cp.f = [&, i, j](double xi, double xj) {
+        Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(at.data(), static_cast<Eigen::Index>(k));
+        x[static_cast<Eigen::Index>(i)] = to_coded(i, xi), x[static_cast<Eigen::Index>(j)] = to_coded(j, xj);
+        return predict(x);
+      };
+      for (const auto& r : design) cp.points.push_back({to_natural(i, r[i]), to_natural(j, r[j])});
+      cp.points_title = k > 2 ? "design points (projected)" : "design points";
+      cp.marks = {{at_nat[i], at_nat[j]}};
+      cp.marks_title = "calibrated";
+      out.push_back({plot(cp, fmt::format("{}_x{}x{}", stem, i + 1, j + 1)),
+                     fmt::format("{}: {} over {} and {}, measured contour in black", title, zlabel, names[i], names[j])});
+    }
+  // Residuals: against the prediction (structure the quadratic misses) and on a normal-probability
+  // scale (whether the run-to-run scatter is Gaussian, as the ANOVA's F tests assume).
+  const std::vector<double> e = vec(s["residuals"]), yhat = vec(s["fitted"]);
+  LinePlot rp{title + ": residuals against predicted", "predicted " + zlabel, "residual", {}, {0.0}, "zero"};
+  rp.series.push_back({"runs", yhat, e, Series::Style::points});
+  out.push_back({plot(rp, stem + "_residuals"), title + ": residuals against predicted"});
+  std::vector<double> sorted = e, z;
+  std::sort(sorted.begin(), sorted.end());
+  const double n = static_cast<double>(sorted.size());
+  for (std::size_t r = 0; r < sorted.size(); ++r) z.push_back(stats::normal_quantile((static_cast<double>(r + 1) - 0.375) / (n + 0.25)));
+  LinePlot np{title + ": normal probability of the residuals", "residual", "normal quantile (Blom)", {}, {}, ""};
+  np.series.push_back({"runs", sorted, z, Series::Style::points});
+  out.push_back({plot(np, stem + "_normal_probability"), title + ": normal probability plot of the residuals"});
+  return out;
+}
+
+std::vector<Figure> campaign_figures(const json& summary, const std::string& dir) {
+  std::filesystem::create_directories(dir);
+  std::vector<Figure> out;
+  if (summary.contains("single_factor"))
+    for (const auto& st : summary["single_factor"]) out.push_back(sweep_figure(st, dir));
+  if (summary.contains("screening")) {
+    BarPlot b;
+    b.title = "Plackett-Burman screening: effects";
+    b.xlabel = "effect (response units)";
+    for (const auto& e : summary["screening"]["effects"]) {
+      b.labels.push_back(e["factor"].get<std::string>() + (e["significant"].get<bool>() ? " *" : ""));
+      b.values.push_back(std::abs(e["effect"].get<double>()));
+    }
+    out.push_back({plot(b, dir + "/screening_pareto"), "Pareto chart of the screening effects (* significant)"});
+  }
+  if (summary.contains("surface")) {
+    auto f = surface_figures(summary["surface"], dir + "/surface", "Response surface of " + summary["surface"]["test"].get<std::string>());
+    out.insert(out.end(), f.begin(), f.end());
+  }
+  if (summary.contains("joint"))
+    for (const auto& r : summary["joint"]["responses"]) {
+      auto f = surface_figures(r, dir + "/joint_" + r["test"].get<std::string>(), "Joint: " + r["test"].get<std::string>());
+      out.insert(out.end(), f.begin(), f.end());
+    }
+  if (summary.contains("verification")) {
+    LinePlot p{"Verification runs at the calibrated point", "run", "response", {}, {summary["verification"]["measured"]}, "measured"};
+    Series s{"runs", {}, {}, Series::Style::points};
+    const std::vector<double> y = summary["verification"]["y"];
+    for (std::size_t k = 0; k < y.size(); ++k) s.x.push_back(static_cast<double>(k + 1)), s.y.push_back(y[k]);
+    p.series = {s};
+    out.push_back({plot(p, dir + "/verification"), "Verification runs against the measured value"});
+  }
+  return out;
+}
+
+std::string figure_links(const std::vector<Figure>& figures, const std::string& base) {
+  std::string md;
+  for (const auto& f : figures) {
+    const std::string png = std::filesystem::relative(f.path, base).generic_string();
+    md += fmt::format("- [{}]({}) ([SVG]({}))\n", f.caption, png, png.substr(0, png.size() - 4) + ".svg");
+  }
+  return md;
+}
+
+}  // namespace demcal::io
