@@ -8,6 +8,7 @@
 #include "demcal/stats/anova.hpp"
 #include "demcal/stats/curve_fit.hpp"
 #include "demcal/stats/response_model.hpp"
+#include "demcal/stats/uncertainty.hpp"
 
 using namespace demcal;
 using stats::ModelOrder;
@@ -183,4 +184,67 @@ TEST_CASE("curve fits: exact recovery, R^2, inversion inside the range") {
   CHECK_THROWS_AS(stats::fit_curve(x - Eigen::VectorXd::Constant(6, 1.0), y, stats::CurveForm::power),
                   core::InputError);
   CHECK_THROWS_AS(stats::parse_curve_form("spline", "--form"), core::InputError);
+}
+
+TEST_CASE("prediction standard error and gradient of a fitted quadratic") {
+  const Eigen::MatrixXd x = grid3x3(3);
+  Eigen::VectorXd y(x.rows());
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0, 0.1);
+  for (Eigen::Index r = 0; r < x.rows(); ++r) y[r] = truth(x.row(r).transpose()) + noise(rng);
+  const auto fm = stats::fit(ResponseModel::of_order({"A", "B"}, ModelOrder::quadratic), x, y);
+  // se(x)² = MS_E·h(x), h the leverage: at each run it is the hat matrix diagonal.
+  const double mse = fm.sse / fm.df_residual;
+  for (Eigen::Index r = 0; r < x.rows(); ++r)
+    CHECK(fm.prediction_se(x.row(r).transpose()) == doctest::Approx(std::sqrt(mse * fm.leverage[r])).epsilon(1e-9));
+  // The gradient b + 2Bx from the quadratic form, against central differences.
+  const Eigen::Vector2d at(0.3, -0.6);
+  const Eigen::VectorXd g = fm.gradient(at);
+  for (int i = 0; i < 2; ++i) {
+    Eigen::Vector2d h = Eigen::Vector2d::Zero();
+    h[i] = 1e-6;
+    CHECK(g[i] == doctest::Approx((fm.predict(at + h) - fm.predict(at - h)) / 2e-6).epsilon(1e-6));
+  }
+}
+
+TEST_CASE("curve-fit derivative and prediction se; inverse uncertainty u = sqrt(sigma^2 + se^2)/|f'|") {
+  Eigen::VectorXd x(6), y(6);
+  x << 1, 2, 3, 4, 5, 6;
+  y << 2.1, 3.9, 6.2, 7.8, 10.1, 12.0;  // about 2x
+  const auto lin = stats::fit_curve(x, y, stats::CurveForm::polynomial1);
+  CHECK(lin.derivative(3.3) == doctest::Approx(lin.coefficients[1]));
+  // Straight line: se(x)² = s²(1/n + (x − x̄)²/Sxx).
+  double sse = 0;
+  for (int i = 0; i < 6; ++i) sse += std::pow(y[i] - lin.evaluate(x[i]), 2);
+  const double s2 = sse / 4, sxx = 17.5;
+  CHECK(lin.prediction_se(5.0) == doctest::Approx(std::sqrt(s2 * (1.0 / 6 + 2.25 / sxx))).epsilon(1e-9));
+  for (auto form : {stats::CurveForm::polynomial3, stats::CurveForm::exponential, stats::CurveForm::power, stats::CurveForm::logarithmic}) {
+    const auto c = stats::fit_curve(x, y, form);
+    CHECK(c.derivative(3.3) == doctest::Approx((c.evaluate(3.3 + 1e-6) - c.evaluate(3.3 - 1e-6)) / 2e-6).epsilon(1e-5));
+    CHECK(c.prediction_se(3.3) > 0);
+  }
+  const double se = lin.prediction_se(4.0), slope = lin.derivative(4.0);
+  const auto u = stats::inverse_uncertainty(Eigen::VectorXd::Constant(1, 4.0), Eigen::MatrixXd::Constant(1, 1, slope), {{0.3, se, 4}});
+  REQUIRE(u.identifiable);
+  CHECK(u.standard_uncertainty[0] == doctest::Approx(std::sqrt(0.09 + se * se) / std::abs(slope)));
+  // Welch–Satterthwaite: ν = (σ² + se²)²·df/se⁴, and the interval is x ± t(0.975, ν)·u.
+  const double nu = std::pow(0.09 + se * se, 2) * 4 / std::pow(se, 4);
+  CHECK(u.dof == doctest::Approx(nu));
+  CHECK(u.high[0] - 4.0 == doctest::Approx(u.coverage_factor * u.standard_uncertainty[0]));
+  CHECK(u.coverage_factor > 1.96);
+}
+
+TEST_CASE("inverse uncertainty: fewer independent responses than parameters is not identifiable") {
+  Eigen::MatrixXd J(2, 2);
+  J << 1, 2, 2, 4;  // the second response repeats the first
+  const auto u = stats::inverse_uncertainty(Eigen::Vector2d(0.5, 0.5), J, {{0.1, 0, 0}, {0.1, 0, 0}});
+  CHECK_FALSE(u.identifiable);
+  CHECK(u.rank == 1);
+  CHECK(std::isnan(u.standard_uncertainty[0]));
+  J << 1, 0, 0, 2;
+  const auto v = stats::inverse_uncertainty(Eigen::Vector2d(0.5, 0.5), J, {{0.1, 0, 0}, {0.1, 0, 0}});
+  CHECK(v.identifiable);
+  CHECK(v.standard_uncertainty[1] == doctest::Approx(0.05));
+  CHECK(v.coverage_factor == doctest::Approx(1.959964).epsilon(1e-5));
+  CHECK_THROWS_AS(stats::inverse_uncertainty(Eigen::Vector2d(0, 0), Eigen::MatrixXd(3, 2), {{0.1, 0, 0}}), core::InputError);
 }

@@ -753,7 +753,7 @@ struct Chain {
           throw InputError(fmt::format("joint.tests[{}].measured.spread", t),
                            fmt::format("is not stated and the centre runs of '{}' do not scatter; state the lab measurement's spread", jr.test));
       }
-      sec.notes.push_back(fmt::format("{} ({}): {}; measured {} {}, sigma = {} {} ({}).", jr.test, response, fit_quality(qa), fixed(target),
+      sec.notes.push_back(fmt::format("{} ({}): {} Measured {} {}, sigma = {} {} ({}).", jr.test, response, fit_quality(qa), fixed(target),
                                       jr.measured.unit, fixed(sigma, 3), jr.measured.unit, sigma_how));
       targets.push_back(model_target(response, fits.back(), target, 1 / (sigma * sigma)));
       targets.back().spread = sigma;
@@ -808,8 +808,8 @@ struct Chain {
                                     "chi^2 = {:.3g} with {} responses and {} factors; predicted {}.", io.solution_samples + 1, chi2, m, k, predicted));
     if (u.identifiable)
       sec.notes.push_back(fmt::format("Intervals: Cov(x) = (J^T W J)^-1, J the Jacobian of the fitted responses at the optimum (natural units), "
-                                      "W = diag(1/(sigma_k^2 + se_k^2)); x +- {:.3g} u ({} df).", u.coverage_factor,
-                                      std::isfinite(u.dof) ? fixed(u.dof, 3) : "normal, infinite"));
+                                      "W = diag(1/(sigma_k^2 + se_k^2)); x +- {:.3g} u ({}).", u.coverage_factor,
+                                      u.dof > 1e6 ? std::string("normal: the fit's error is negligible") : fixed(u.dof, 3) + " Welch-Satterthwaite df"));
     else
       sec.notes.push_back(fmt::format("The solution is NOT unique: J^T W J has rank {} < {} factors (fewer independent responses than factors), "
                                       "so the inverse is still a set of solutions. The point shown is the solution closest to the design centre; "

@@ -81,7 +81,7 @@ std::vector<Figure> surface_figures(const json& s, const std::string& stem, cons
       std::string others;
       for (std::size_t f = 0; f < k; ++f)
         if (f != i && f != j) others += fmt::format("{}{} = {:.4g}", others.empty() ? "" : ", ", names[f], at_nat[f]);
-      cp.title = title + (others.empty() ? "" : " (" + others + ")");
+      cp.title = title + (others.empty() ? "" : ", other factors at the calibrated point");  // their values go in the caption: a long title is cut
       cp.xlabel = names[i], cp.ylabel = names[j], cp.zlabel = zlabel;
       cp.x_min = low[i], cp.x_max = high[i], cp.y_min = low[j], cp.y_max = high[j];
       cp.marked_levels = {measured};
@@ -95,7 +95,8 @@ std::vector<Figure> surface_figures(const json& s, const std::string& stem, cons
       cp.marks = {{at_nat[i], at_nat[j]}};
       cp.marks_title = "calibrated";
       out.push_back({plot(cp, fmt::format("{}_x{}x{}", stem, i + 1, j + 1)),
-                     fmt::format("{}: {} over {} and {}, measured contour in black", title, zlabel, names[i], names[j])});
+                     fmt::format("{}: {} over {} and {}{}, measured contour in black", title, zlabel, names[i], names[j],
+                                 others.empty() ? "" : " (" + others + ")")});
     }
   // Residuals: against the prediction (structure the quadratic misses) and on a normal-probability
   // scale (whether the run-to-run scatter is Gaussian, as the ANOVA's F tests assume).
@@ -129,7 +130,7 @@ std::vector<Figure> campaign_figures(const json& summary, const std::string& dir
     out.push_back({plot(b, dir + "/screening_pareto"), "Pareto chart of the screening effects (* significant)"});
   }
   if (summary.contains("surface")) {
-    auto f = surface_figures(summary["surface"], dir + "/surface", "Response surface of " + summary["surface"]["test"].get<std::string>());
+    auto f = surface_figures(summary["surface"], dir + "/surface", summary["surface"]["test"].get<std::string>() + " surface");
     out.insert(out.end(), f.begin(), f.end());
   }
   if (summary.contains("joint"))
