@@ -52,6 +52,16 @@ json identity_campaign() {
 
 double value_of(const core::ParameterSet& s, const std::string& name) { return s.get(name).value; }
 
+// The config must be refused with an InputError naming `field`.
+void expect_field(const json& j, const std::string& field) {
+  try {
+    (void)calib::campaign_from_json(j);
+    FAIL("expected an InputError for ", field);
+  } catch (const core::InputError& e) {
+    CHECK(e.field() == field);
+  }
+}
+
 }  // namespace
 
 TEST_CASE("campaign chain on identity tests: sweep, screening, ascent, Box-Behnken, inversion, verification") {
@@ -91,14 +101,6 @@ TEST_CASE("campaign chain on identity tests: sweep, screening, ascent, Box-Behnk
 }
 
 TEST_CASE("campaign config errors name the field before any run") {
-  auto expect_field = [](json j, const std::string& field) {
-    try {
-      (void)calib::campaign_from_json(j);
-      FAIL("expected an InputError for ", field);
-    } catch (const core::InputError& e) {
-      CHECK(e.field() == field);
-    }
-  };
   json j = identity_campaign();
   j["colour"] = "blue";
   expect_field(j, "colour");
@@ -216,14 +218,6 @@ TEST_CASE("joint calibration with one response and two factors says the solution
 }
 
 TEST_CASE("joint stage config errors name the field") {
-  auto expect_field = [](json j, const std::string& field) {
-    try {
-      (void)calib::campaign_from_json(j);
-      FAIL("expected an InputError for ", field);
-    } catch (const core::InputError& e) {
-      CHECK(e.field() == field);
-    }
-  };
   json j = joint_campaign();
   j["joint"]["colour"] = 1;
   expect_field(j, "joint.colour");
