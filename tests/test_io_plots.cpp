@@ -34,8 +34,8 @@ TEST_CASE("campaign figures: response surfaces, residuals and links from the sum
       return demcal::calib::run_plainly(r, demcal::calib::campaign_test_factory(config));
     });
     const auto figures = demcal::io::campaign_figures(result.summary, out + "/" + name);
-    // identity: sweep, Pareto, 3 factor pairs + 2 residual plots, verification; joint: 3 responses × 5, verification.
-    CHECK(figures.size() == (std::string(name) == "identity" ? 8u : 16u));
+    // identity: sweep, Pareto, 3 factor pairs + 2 residual plots, verification; joint: 3 responses × 5, 3 pair overlays, verification.
+    CHECK(figures.size() == (std::string(name) == "identity" ? 8u : 19u));
     for (const auto& f : figures) {
       CHECK(std::filesystem::file_size(f.path) > 5000);
       CHECK(std::filesystem::exists(f.path.substr(0, f.path.size() - 4) + ".svg"));
@@ -46,5 +46,6 @@ TEST_CASE("campaign figures: response surfaces, residuals and links from the sum
     CHECK(md.find(".svg)") != std::string::npos);
   }
   CHECK(std::filesystem::exists(out + "/joint_identity/joint_y2_x1x3.png"));
+  CHECK(std::filesystem::exists(out + "/joint_identity/joint_x2x3.svg"));
   CHECK(std::filesystem::exists(out + "/identity/surface_normal_probability.png"));
 }

@@ -47,17 +47,45 @@ Figure sweep_figure(const json& st, const std::string& dir) {
 
 }  // namespace
 
+namespace {
+
+// A calib surface summary, read back: the quadratic in coded units over its box.
+struct Surface {
+  std::vector<std::string> names;
+  std::vector<double> low, high, at, at_nat;  // box; calibrated point coded and natural
+  stats::ResponseModel model;
+  Eigen::VectorXd b;
+
+  explicit Surface(const json& s)
+      : names(s["factors"].get<std::vector<std::string>>()), low(vec(s["low"])), high(vec(s["high"])), at(vec(s["calibrated_coded"])),
+        at_nat(vec(s["calibrated"])), model(stats::ResponseModel::of_order(names, stats::ModelOrder::quadratic)) {
+    std::vector<double> coef = vec(s["coefficients"]);
+    for (double& c : coef) c = std::isnan(c) ? 0.0 : c;  // aliased terms add nothing
+    b = Eigen::Map<const Eigen::VectorXd>(coef.data(), static_cast<Eigen::Index>(coef.size()));
+  }
+  double predict(const Eigen::VectorXd& x) const { return model.model_row(x).dot(b); }
+  double coded(std::size_t f, double v) const { return (2 * v - low[f] - high[f]) / (high[f] - low[f]); }
+  double natural(std::size_t f, double c) const { return 0.5 * (low[f] + high[f]) + 0.5 * c * (high[f] - low[f]); }
+  // ŷ with factors i and j at natural values, the others at the calibrated point.
+  double on_pair(std::size_t i, std::size_t j, double xi, double xj) const {
+    Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(at.data(), static_cast<Eigen::Index>(at.size()));
+    x[static_cast<Eigen::Index>(i)] = coded(i, xi), x[static_cast<Eigen::Index>(j)] = coded(j, xj);
+    return predict(x);
+  }
+  std::string others(std::size_t i, std::size_t j) const {
+    std::string o;
+    for (std::size_t f = 0; f < names.size(); ++f)
+      if (f != i && f != j) o += fmt::format("{}{} = {:.4g}", o.empty() ? "" : ", ", names[f], at_nat[f]);
+    return o;
+  }
+};
+
+}  // namespace
+
 std::vector<Figure> surface_figures(const json& s, const std::string& stem, const std::string& title) {
-  const std::vector<std::string> names = s["factors"];
+  const Surface sf(s);
+  const std::vector<std::string>& names = sf.names;
   const std::size_t k = names.size();
-  const std::vector<double> low = vec(s["low"]), high = vec(s["high"]), at = vec(s["calibrated_coded"]), at_nat = vec(s["calibrated"]);
-  std::vector<double> coef = vec(s["coefficients"]);
-  for (double& c : coef) c = std::isnan(c) ? 0.0 : c;  // aliased terms add nothing
-  const Eigen::VectorXd b = Eigen::Map<const Eigen::VectorXd>(coef.data(), static_cast<Eigen::Index>(coef.size()));
-  const stats::ResponseModel model = stats::ResponseModel::of_order(names, stats::ModelOrder::quadratic);
-  const auto predict = [&](const Eigen::VectorXd& x) { return model.model_row(x).dot(b); };
-  const auto to_coded = [&](std::size_t f, double v) { return (2 * v - low[f] - high[f]) / (high[f] - low[f]); };
-  const auto to_natural = [&](std::size_t f, double c) { return 0.5 * (low[f] + high[f]) + 0.5 * c * (high[f] - low[f]); };
   const std::vector<std::vector<double>> design = s["design_coded"];
   const std::string zlabel = fmt::format("{} ({})", s["response"].get<std::string>(), s["unit"].get<std::string>());
   const double measured = s["measured"];
@@ -66,11 +94,11 @@ std::vector<Figure> surface_figures(const json& s, const std::string& stem, cons
     LinePlot p{title + ": fitted quadratic and its runs", names[0], zlabel, {}, {measured}, "measured"};
     Series runs{"design runs", {}, {}, Series::Style::points}, fit{"quadratic fit", {}, {}, Series::Style::lines};
     const std::vector<double> y = vec(s["y"]);
-    for (std::size_t r = 0; r < design.size(); ++r) runs.x.push_back(to_natural(0, design[r][0])), runs.y.push_back(y[r]);
+    for (std::size_t r = 0; r < design.size(); ++r) runs.x.push_back(sf.natural(0, design[r][0])), runs.y.push_back(y[r]);
     for (int i = 0; i <= 60; ++i) {
       const double c = -1 + 2.0 * i / 60;
-      fit.x.push_back(to_natural(0, c));
-      fit.y.push_back(predict(Eigen::VectorXd::Constant(1, c)));
+      fit.x.push_back(sf.natural(0, c));
+      fit.y.push_back(sf.predict(Eigen::VectorXd::Constant(1, c)));
     }
     p.series = {runs, fit};
     out.push_back({plot(p, stem + "_curve"), title + ": fitted curve with the design runs"});
@@ -78,21 +106,15 @@ std::vector<Figure> surface_figures(const json& s, const std::string& stem, cons
   for (std::size_t i = 0; i < k; ++i)
     for (std::size_t j = i + 1; j < k; ++j) {
       ContourPlot cp;
-      std::string others;
-      for (std::size_t f = 0; f < k; ++f)
-        if (f != i && f != j) others += fmt::format("{}{} = {:.4g}", others.empty() ? "" : ", ", names[f], at_nat[f]);
+      const std::string others = sf.others(i, j);
       cp.title = title + (others.empty() ? "" : ", other factors at the calibrated point");  // their values go in the caption: a long title is cut
       cp.xlabel = names[i], cp.ylabel = names[j], cp.zlabel = zlabel;
-      cp.x_min = low[i], cp.x_max = high[i], cp.y_min = low[j], cp.y_max = high[j];
+      cp.x_min = sf.low[i], cp.x_max = sf.high[i], cp.y_min = sf.low[j], cp.y_max = sf.high[j];
       cp.marked_levels = {measured};
-      cp.f = [&, i, j](double xi, double xj) {
-        Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(at.data(), static_cast<Eigen::Index>(k));
-        x[static_cast<Eigen::Index>(i)] = to_coded(i, xi), x[static_cast<Eigen::Index>(j)] = to_coded(j, xj);
-        return predict(x);
-      };
-      for (const auto& r : design) cp.points.push_back({to_natural(i, r[i]), to_natural(j, r[j])});
+      cp.f = [&sf, i, j](double xi, double xj) { return sf.on_pair(i, j, xi, xj); };
+      for (const auto& r : design) cp.points.push_back({sf.natural(i, r[i]), sf.natural(j, r[j])});
       cp.points_title = k > 2 ? "design points (projected)" : "design points";
-      cp.marks = {{at_nat[i], at_nat[j]}};
+      cp.marks = {{sf.at_nat[i], sf.at_nat[j]}};
       cp.marks_title = "calibrated";
       out.push_back({plot(cp, fmt::format("{}_x{}x{}", stem, i + 1, j + 1)),
                      fmt::format("{}: {} over {} and {}{}, measured contour in black", title, zlabel, names[i], names[j],
@@ -133,11 +155,35 @@ std::vector<Figure> campaign_figures(const json& summary, const std::string& dir
     auto f = surface_figures(summary["surface"], dir + "/surface", summary["surface"]["test"].get<std::string>() + " surface");
     out.insert(out.end(), f.begin(), f.end());
   }
-  if (summary.contains("joint"))
-    for (const auto& r : summary["joint"]["responses"]) {
+  if (summary.contains("joint")) {
+    const json& responses = summary["joint"]["responses"];
+    for (const auto& r : responses) {
       auto f = surface_figures(r, dir + "/joint_" + r["test"].get<std::string>(), "Joint: " + r["test"].get<std::string>());
       out.insert(out.end(), f.begin(), f.end());
     }
+    // Where every response meets its measured value: the curves cross at a unique calibrated point,
+    // or run together along a solution set.
+    std::vector<Surface> surfaces;
+    for (const auto& r : responses) surfaces.emplace_back(r);
+    const Surface& first = surfaces.front();
+    for (std::size_t i = 0; i < first.names.size(); ++i)
+      for (std::size_t j = i + 1; j < first.names.size(); ++j) {
+        LevelCurvesPlot lp;
+        lp.title = "Joint calibration: measured-value curves of every response";
+        lp.xlabel = first.names[i], lp.ylabel = first.names[j];
+        lp.x_min = first.low[i], lp.x_max = first.high[i], lp.y_min = first.low[j], lp.y_max = first.high[j];
+        for (std::size_t r = 0; r < surfaces.size(); ++r)
+          lp.curves.push_back({fmt::format("{} = {:.4g}", responses[r]["response"].get<std::string>(), responses[r]["measured"].get<double>()),
+                               [&s = surfaces[r], i, j](double xi, double xj) { return s.on_pair(i, j, xi, xj); },
+                               responses[r]["measured"].get<double>()});
+        lp.marks = {{first.at_nat[i], first.at_nat[j]}};
+        lp.marks_title = "calibrated";
+        const std::string others = first.others(i, j);
+        out.push_back({plot(lp, fmt::format("{}/joint_x{}x{}", dir, i + 1, j + 1)),
+                       fmt::format("Joint calibration: each response's measured-value curve over {} and {}{}", first.names[i], first.names[j],
+                                   others.empty() ? "" : " (" + others + ")")});
+      }
+  }
   if (summary.contains("verification")) {
     LinePlot p{"Verification runs at the calibrated point", "run", "response", {}, {summary["verification"]["measured"]}, "measured"};
     Series s{"runs", {}, {}, Series::Style::points};

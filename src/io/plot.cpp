@@ -93,47 +93,76 @@ std::string plot(const BarPlot& p, const std::string& stem) {
   return render(stem, body);
 }
 
+namespace {
+// z = f(x, y) on a grid, in gnuplot's blank-line-separated rows (what splot and contours read).
+void write_grid(const std::string& path, const std::function<double(double, double)>& f, double x_min, double x_max, double y_min,
+                double y_max, int grid) {
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  std::ofstream d(path);
+  for (int i = 0; i < grid; ++i) {
+    const double x = x_min + (x_max - x_min) * i / (grid - 1);
+    for (int j = 0; j < grid; ++j) {
+      const double y = y_min + (y_max - y_min) * j / (grid - 1);
+      d << fmt::format("{:.10g} {:.10g} {:.10g}\n", x, y, f(x, y));
+    }
+    d << "\n";
+  }
+}
+
+// Script lines that trace the given contour levels of `dat` into the table file `table`.
+std::string discrete_contours(const std::string& dat, const std::string& table, const std::vector<double>& levels) {
+  std::string list;
+  for (double l : levels) list += fmt::format("{}{:.10g}", list.empty() ? "" : ",", l);
+  return fmt::format("set cntrparam levels discrete {}\nset table {}\nsplot {} with lines\nunset table\n", list, quoted(table), quoted(dat));
+}
+
+// A scatter layer in a file of its own, so that the SVG pass (replot) reads it again.
+std::string point_layer(const std::vector<std::pair<double, double>>& xy, const std::string& path, const std::string& style,
+                        const std::string& title) {
+  if (xy.empty()) return "";
+  std::ofstream d(path);
+  for (const auto& [x, y] : xy) d << fmt::format("{:.10g} {:.10g}\n", x, y);
+  return fmt::format(", {} with points {} title {}", quoted(path), style, quoted(title));
+}
+
+const char* mark_style = "pt 2 ps 2.5 lw 3 lc rgb 'red'";
+}  // namespace
+
 std::string plot(const ContourPlot& p, const std::string& stem) {
   const std::string dat = stem + ".dat";
-  {
-    std::filesystem::create_directories(std::filesystem::path(dat).parent_path());
-    std::ofstream d(dat);
-    for (int i = 0; i < p.grid; ++i) {
-      const double x = p.x_min + (p.x_max - p.x_min) * i / (p.grid - 1);
-      for (int j = 0; j < p.grid; ++j) {
-        const double y = p.y_min + (p.y_max - p.y_min) * j / (p.grid - 1);
-        d << fmt::format("{:.10g} {:.10g} {:.10g}\n", x, y, p.f(x, y));
-      }
-      d << "\n";
-    }
-  }
+  write_grid(dat, p.f, p.x_min, p.x_max, p.y_min, p.y_max, p.grid);
   std::string body = fmt::format(
       "set title {}\nset xlabel {}\nset ylabel {}\nset cblabel {}\nset view map\nset contour base\nset cntrparam levels 10\n"
       "set cntrlabel format '%.1f' font ',8'\nunset surface\nset table {}\nsplot {} with lines\nunset table\n",
       quoted(p.title), quoted(p.xlabel), quoted(p.ylabel), quoted(p.zlabel), quoted(stem + ".contours"), quoted(dat));
   std::string marked;
   if (!p.marked_levels.empty()) {
-    std::string levels;
-    for (double l : p.marked_levels) levels += fmt::format("{}{:.10g}", levels.empty() ? "" : ",", l);
-    body += fmt::format("set cntrparam levels discrete {}\nset table {}\nsplot {} with lines\nunset table\n", levels,
-                        quoted(stem + ".marked"), quoted(dat));
+    body += discrete_contours(dat, stem + ".marked", p.marked_levels);
     marked = fmt::format(", {} with lines lw 3 lc rgb 'black' title {}", quoted(stem + ".marked"),
                          quoted(fmt::format("{:.4g}", p.marked_levels.front())));
   }
-  // Scatter layers in files of their own, so that the SVG pass (replot) reads them again.
-  const auto layer = [&](const std::vector<std::pair<double, double>>& xy, const std::string& ext, const std::string& style,
-                         const std::string& title) -> std::string {
-    if (xy.empty()) return "";
-    std::ofstream d(stem + ext);
-    for (const auto& [x, y] : xy) d << fmt::format("{:.10g} {:.10g}\n", x, y);
-    return fmt::format(", {} with points {} title {}", quoted(stem + ext), style, quoted(title));
-  };
-  marked += layer(p.points, ".points", "pt 7 ps 1.1 lc rgb 'black'", p.points_title);
-  marked += layer(p.marks, ".marks", "pt 2 ps 2.5 lw 3 lc rgb 'red'", p.marks_title);
+  marked += point_layer(p.points, stem + ".points", "pt 7 ps 1.1 lc rgb 'black'", p.points_title);
+  marked += point_layer(p.marks, stem + ".marks", mark_style, p.marks_title);
   body += fmt::format(
       "unset contour\nset surface\nset xrange [{}:{}]\nset yrange [{}:{}]\nset palette rgb 33,13,10\nset key outside bottom\n"
       "plot {} using 1:2:3 with image notitle, {} with lines lc rgb 'white' notitle{}\n",
       p.x_min, p.x_max, p.y_min, p.y_max, quoted(dat), quoted(stem + ".contours"), marked);
+  return render(stem, body, 800, 650);
+}
+
+std::string plot(const LevelCurvesPlot& p, const std::string& stem) {
+  std::string body = fmt::format("set title {}\nset xlabel {}\nset ylabel {}\nset view map\nset contour base\nunset surface\n",
+                                 quoted(p.title), quoted(p.xlabel), quoted(p.ylabel));
+  std::string layers;
+  for (std::size_t k = 0; k < p.curves.size(); ++k) {
+    const std::string dat = fmt::format("{}.{}.dat", stem, k), table = fmt::format("{}.{}.level", stem, k);
+    write_grid(dat, p.curves[k].f, p.x_min, p.x_max, p.y_min, p.y_max, p.grid);
+    body += discrete_contours(dat, table, {p.curves[k].level});
+    layers += fmt::format("{}{} with lines lw 3 lc {} title {}", k ? ", " : "", quoted(table), k + 1, quoted(p.curves[k].title));
+  }
+  layers += point_layer(p.marks, stem + ".marks", mark_style, p.marks_title);
+  body += fmt::format("unset contour\nset surface\nset xrange [{}:{}]\nset yrange [{}:{}]\nset grid\nset key outside bottom\nplot {}\n",
+                      p.x_min, p.x_max, p.y_min, p.y_max, layers);
   return render(stem, body, 800, 650);
 }
 

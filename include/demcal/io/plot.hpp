@@ -39,11 +39,27 @@ struct ContourPlot {  // z = f(x, y) on a grid, with labelled contour lines over
   std::string marks_title;
 };
 
+struct LevelCurve {
+  std::string title;
+  std::function<double(double, double)> f;
+  double level = 0;
+};
+
+struct LevelCurvesPlot {  // the curves f_k(x, y) = level_k of several functions on one box, with marked points
+  std::string title, xlabel, ylabel;
+  double x_min = -1, x_max = 1, y_min = -1, y_max = 1;
+  int grid = 61;
+  std::vector<LevelCurve> curves;
+  std::vector<std::pair<double, double>> marks;
+  std::string marks_title;
+};
+
 // True if gnuplot can be run; plotting functions throw std::runtime_error otherwise.
 bool gnuplot_available();
 // Each writes <stem>.png and <stem>.svg (and <stem>.dat, <stem>.gp); returns the PNG path.
 std::string plot(const LinePlot& p, const std::string& stem);
 std::string plot(const BarPlot& p, const std::string& stem);
 std::string plot(const ContourPlot& p, const std::string& stem);
+std::string plot(const LevelCurvesPlot& p, const std::string& stem);
 
 }  // namespace demcal::io
