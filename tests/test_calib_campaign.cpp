@@ -217,6 +217,25 @@ TEST_CASE("joint calibration with one response and two factors says the solution
   CHECK(p.interval->high < 0.7);
 }
 
+TEST_CASE("joint calibration: an unstated spread defaults to the scatter of the centre runs, and says so") {
+  json j = joint_campaign();
+  j["joint"]["tests"][0]["measured"].erase("spread");
+  const auto result = run(j);
+  const double sigma = result.summary["joint"]["responses"][0]["sigma"];
+  MESSAGE("y1 sigma from 3 centre runs: ", sigma);
+  CHECK(sigma > 0.001);  // noise sd 0.02: three draws scatter by about that
+  CHECK(sigma < 0.1);
+  bool said = false;
+  for (const auto& s : result.report.sections)
+    for (const auto& n : s.notes) said = said || n.find("not stated: sd of the 3 centre runs") != std::string::npos;
+  CHECK(said);
+  CHECK(result.summary["joint"]["identifiable"] == true);
+  // A disabled stage runs nothing and leaves its factors uncalibrated.
+  j["joint"]["enabled"] = false;
+  const auto off = run(j);
+  CHECK_FALSE(off.summary.contains("joint"));
+}
+
 TEST_CASE("joint stage config errors name the field") {
   json j = joint_campaign();
   j["joint"]["colour"] = 1;

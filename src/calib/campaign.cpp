@@ -282,7 +282,7 @@ CampaignConfig campaign_from_json(const json& j) {
   std::vector<std::pair<std::string, std::string>> uses;  // (field, test)
   for (std::size_t k = 0; k < c.single_factor.size(); ++k) uses.push_back({fmt::format("single_factor[{}].test", k), c.single_factor[k].test});
   if (c.screening.enabled) uses.push_back({"screening.test", c.screening.test});
-  for (std::size_t k = 0; k < c.joint.tests.size(); ++k) uses.push_back({fmt::format("joint.tests[{}].test", k), c.joint.tests[k].test});
+  for (std::size_t k = 0; c.joint.enabled && k < c.joint.tests.size(); ++k) uses.push_back({fmt::format("joint.tests[{}].test", k), c.joint.tests[k].test});
   for (const auto& [field, test] : uses) {
     const bool identity = c.identity_tests.count(test) > 0;
     const json cfg = identity ? c.identity_tests.at(test) : (c.test_configs.count(test) ? c.test_configs.at(test) : json::object());
@@ -356,7 +356,7 @@ json surface_summary(const stats::FittedModel& quad, const doe::Coding& c, const
   return s;
 }
 
-// A 1 × 1 (or k × 1) inverse-prediction uncertainty: x̂ from one fitted response.
+// The inverse-prediction uncertainty of x̂ (k factors) from one fitted response of slope 1 × k.
 stats::InverseUncertainty one_response_uncertainty(const Eigen::VectorXd& x, const Eigen::RowVectorXd& slope, double sigma, double se, int df) {
   return stats::inverse_uncertainty(x, Eigen::MatrixXd(slope), {{sigma, se, df}});
 }
