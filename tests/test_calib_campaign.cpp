@@ -52,6 +52,10 @@ json identity_campaign() {
 
 double value_of(const core::ParameterSet& s, const std::string& name) { return s.get(name).value; }
 
+// Relative closeness: doctest's Approx adds its scale (1) to the tolerance, which makes it absolute
+// for values far below 1 such as these uncertainties.
+doctest::Approx relative(double value, double tolerance) { return doctest::Approx(value).epsilon(tolerance).scale(0); }
+
 // The config must be refused with an InputError naming `field`.
 void expect_field(const json& j, const std::string& field) {
   try {
@@ -180,12 +184,12 @@ TEST_CASE("joint calibration of three responses recovers the truth point with in
     MESSAGE(fmt::format("{}: {:.5f} (truth {}), u {:.5f} (expected {:.5f}), 95 % [{:.5f}, {:.5f}]", names[f], p.value, truth[f],
                         *p.uncertainty, u_expected, p.interval->low, p.interval->high));
     CHECK(std::abs(p.value - truth[f]) < 0.25 * u_expected);
-    CHECK(*p.uncertainty == doctest::Approx(u_expected).epsilon(0.05));
+    CHECK(*p.uncertainty == relative(u_expected, 0.05));
     CHECK(p.interval->low < truth[f]);
     CHECK(p.interval->high > truth[f]);
-    CHECK(p.interval->high - p.interval->low == doctest::Approx(2 * 1.96 * u_expected).epsilon(0.06));
+    CHECK(p.interval->high - p.interval->low == relative(2 * 1.96 * u_expected, 0.06));
     CHECK(p.interval->kind.find("95% confidence") != std::string::npos);
-    CHECK(jt["factors"][f]["interval"][0].get<double>() == doctest::Approx(p.interval->low));
+    CHECK(jt["factors"][f]["interval"][0].get<double>() == relative(p.interval->low, 1e-12));
   }
   // Every response verified at the calibrated point.
   CHECK(result.summary["verification"]["test"] == "y1");
@@ -271,11 +275,11 @@ TEST_CASE("a single-factor inversion reports u = sigma_y / |f'| and its 95 % int
   const auto result = run(j);
   const auto& p = result.parameters.get("seed-powder.restitution");
   REQUIRE(p.uncertainty.has_value());
-  CHECK(*p.uncertainty == doctest::Approx(0.01).epsilon(1e-4));
+  CHECK(*p.uncertainty == relative(0.01, 1e-4));
   REQUIRE(p.interval.has_value());
-  CHECK(p.interval->low == doctest::Approx(p.value - 1.96 * 0.01).epsilon(1e-3));
-  CHECK(p.interval->high == doctest::Approx(p.value + 1.96 * 0.01).epsilon(1e-3));
-  CHECK(result.summary["single_factor"][0]["uncertainty"].get<double>() == doctest::Approx(0.01).epsilon(1e-4));
+  CHECK(p.interval->low == relative(p.value - 1.96 * 0.01, 1e-4));
+  CHECK(p.interval->high == relative(p.value + 1.96 * 0.01, 1e-4));
+  CHECK(result.summary["single_factor"][0]["uncertainty"].get<double>() == relative(0.01, 1e-4));
 }
 
 TEST_CASE("a multi-factor surface inversion reports each factor's range over the solution set") {

@@ -196,7 +196,7 @@ TEST_CASE("prediction standard error and gradient of a fitted quadratic") {
   // se(x)² = MS_E·h(x), h the leverage: at each run it is the hat matrix diagonal.
   const double mse = fm.sse / fm.df_residual;
   for (Eigen::Index r = 0; r < x.rows(); ++r)
-    CHECK(fm.prediction_se(x.row(r).transpose()) == doctest::Approx(std::sqrt(mse * fm.leverage[r])).epsilon(1e-9));
+    CHECK(fm.prediction_se(x.row(r).transpose()) == doctest::Approx(std::sqrt(mse * fm.leverage[r])).epsilon(1e-9).scale(0));
   // The gradient b + 2Bx from the quadratic form, against central differences.
   const Eigen::Vector2d at(0.3, -0.6);
   const Eigen::VectorXd g = fm.gradient(at);
@@ -217,7 +217,7 @@ TEST_CASE("curve-fit derivative and prediction se; inverse uncertainty u = sqrt(
   double sse = 0;
   for (int i = 0; i < 6; ++i) sse += std::pow(y[i] - lin.evaluate(x[i]), 2);
   const double s2 = sse / 4, sxx = 17.5;
-  CHECK(lin.prediction_se(5.0) == doctest::Approx(std::sqrt(s2 * (1.0 / 6 + 2.25 / sxx))).epsilon(1e-9));
+  CHECK(lin.prediction_se(5.0) == doctest::Approx(std::sqrt(s2 * (1.0 / 6 + 2.25 / sxx))).epsilon(1e-9).scale(0));
   for (auto form : {stats::CurveForm::polynomial3, stats::CurveForm::exponential, stats::CurveForm::power, stats::CurveForm::logarithmic}) {
     const auto c = stats::fit_curve(x, y, form);
     CHECK(c.derivative(3.3) == doctest::Approx((c.evaluate(3.3 + 1e-6) - c.evaluate(3.3 - 1e-6)) / 2e-6).epsilon(1e-5));
@@ -226,7 +226,7 @@ TEST_CASE("curve-fit derivative and prediction se; inverse uncertainty u = sqrt(
   const double se = lin.prediction_se(4.0), slope = lin.derivative(4.0);
   const auto u = stats::inverse_uncertainty(Eigen::VectorXd::Constant(1, 4.0), Eigen::MatrixXd::Constant(1, 1, slope), {{0.3, se, 4}});
   REQUIRE(u.identifiable);
-  CHECK(u.standard_uncertainty[0] == doctest::Approx(std::sqrt(0.09 + se * se) / std::abs(slope)));
+  CHECK(u.standard_uncertainty[0] == doctest::Approx(std::sqrt(0.09 + se * se) / std::abs(slope)).scale(0));
   // Welch–Satterthwaite: ν = (σ² + se²)²·df/se⁴, and the interval is x ± t(0.975, ν)·u.
   const double nu = std::pow(0.09 + se * se, 2) * 4 / std::pow(se, 4);
   CHECK(u.dof == doctest::Approx(nu));
@@ -244,7 +244,7 @@ TEST_CASE("inverse uncertainty: fewer independent responses than parameters is n
   J << 1, 0, 0, 2;
   const auto v = stats::inverse_uncertainty(Eigen::Vector2d(0.5, 0.5), J, {{0.1, 0, 0}, {0.1, 0, 0}});
   CHECK(v.identifiable);
-  CHECK(v.standard_uncertainty[1] == doctest::Approx(0.05));
+  CHECK(v.standard_uncertainty[1] == doctest::Approx(0.05).scale(0));
   CHECK(v.coverage_factor == doctest::Approx(1.959964).epsilon(1e-5));
   CHECK_THROWS_AS(stats::inverse_uncertainty(Eigen::Vector2d(0, 0), Eigen::MatrixXd(3, 2), {{0.1, 0, 0}}), core::InputError);
 }
