@@ -25,5 +25,6 @@ double t_two_sided(double t, double df) {
   if (!(df > 0) || std::isnan(t)) return std::numeric_limits<double>::quiet_NaN();
   return 2 * gsl_cdf_tdist_Q(std::abs(t), df);
 }
+double normal_quantile(double q) { return gsl_cdf_ugaussian_Pinv(q); }
 
 }  // namespace demcal::stats

@@ -33,6 +33,25 @@ struct ContourPlot {  // z = f(x, y) on a grid, with labelled contour lines over
   int grid = 41;
   std::function<double(double, double)> f;
   std::vector<double> marked_levels;  // drawn as a thick contour (e.g. the measured value)
+  std::vector<std::pair<double, double>> points;  // e.g. design points, drawn as dots
+  std::string points_title;
+  std::vector<std::pair<double, double>> marks;   // e.g. the calibrated point, drawn as a cross
+  std::string marks_title;
+};
+
+struct LevelCurve {
+  std::string title;
+  std::function<double(double, double)> f;
+  double level = 0;
+};
+
+struct LevelCurvesPlot {  // the curves f_k(x, y) = level_k of several functions on one box, with marked points
+  std::string title, xlabel, ylabel;
+  double x_min = -1, x_max = 1, y_min = -1, y_max = 1;
+  int grid = 61;
+  std::vector<LevelCurve> curves;
+  std::vector<std::pair<double, double>> marks;
+  std::string marks_title;
 };
 
 // True if gnuplot can be run; plotting functions throw std::runtime_error otherwise.
@@ -41,5 +60,6 @@ bool gnuplot_available();
 std::string plot(const LinePlot& p, const std::string& stem);
 std::string plot(const BarPlot& p, const std::string& stem);
 std::string plot(const ContourPlot& p, const std::string& stem);
+std::string plot(const LevelCurvesPlot& p, const std::string& stem);
 
 }  // namespace demcal::io

@@ -1,5 +1,6 @@
-// Tail probabilities and quantiles of the F, Student t and χ² distributions (GSL), used by every test.
-// p = P(F(df1, df2) > f);  t_q = t such that P(T(df) < t) = q;  p = P(χ²(df) > x);  p = P(|T(df)| > |t|).
+// Tail probabilities and quantiles of the F, Student t, χ² and normal distributions (GSL), used by every
+// test. p = P(F(df1, df2) > f);  t_q = t such that P(T(df) < t) = q;  p = P(χ²(df) > x);
+// p = P(|T(df)| > |t|);  z_q such that Φ(z_q) = q.
 #pragma once
 
 namespace demcal::stats {
@@ -14,5 +15,7 @@ double chi2_upper_tail(double x, double df);
 double normal_two_sided(double z);
 // Two-sided tail probability of Student's t; NaN if undefined.
 double t_two_sided(double t, double df);
+// Quantile of the standard normal distribution.
+double normal_quantile(double q);
 
 }  // namespace demcal::stats
