@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include "demcal/stats/distributions.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -131,13 +133,32 @@ TEST_CASE("repose test: the angle rises with powder-powder rolling friction") {
 TEST_CASE("repose test: the angle rises with JKR surface energy") {
   // γ = 0.3 J/m² (Table 5's high level) builds a cohesive tower with overhangs on this small plate that
   // the silhouette fit cannot read; 0.1 J/m² (its low level) already shows the trend.
-  const Responses& none = reference_run();
-  const Responses sticky = run_tiny(0.35, 0.1);
-  MESSAGE("gamma = 0: ", summary(none));
-  MESSAGE("gamma = 0.1 J/m^2: ", summary(sticky));
-  CHECK(sticky.diagnostics["powder_powder_normal_model"] == "jkr");
-  CHECK(none.diagnostics["powder_powder_normal_model"] == "hertz");
-  CHECK(sticky.value("repose_angle") > none.value("repose_angle") + 5 * deg);
+  // A 400-particle heap is one realization of a chaotic pour (a last-bit change in the arithmetic
+  // gives another heap, with a sector spread of up to 8°), so the trend is a significant rise of the
+  // mean over five pour seeds (one-sided Welch t test at 5 %), not a margin on one heap.
+  std::vector<double> none, sticky;
+  for (std::uint64_t seed : {1, 2, 3, 4, 5}) {
+    const Responses n = seed == 1 ? reference_run() : run_tiny(0.35, 0.0, seed);
+    const Responses s = run_tiny(0.35, 0.1, seed);
+    MESSAGE("seed ", seed, ": gamma = 0: ", summary(n));
+    MESSAGE("seed ", seed, ": gamma = 0.1 J/m^2: ", summary(s));
+    CHECK(s.diagnostics["powder_powder_normal_model"] == "jkr");
+    CHECK(n.diagnostics["powder_powder_normal_model"] == "hertz");
+    none.push_back(n.value("repose_angle") / deg);
+    sticky.push_back(s.value("repose_angle") / deg);
+  }
+  auto mean_var = [](const std::vector<double>& v) {
+    double m = 0, ss = 0;
+    for (double x : v) m += x / v.size();
+    for (double x : v) ss += (x - m) * (x - m);
+    return std::pair{m, ss / (v.size() - 1)};
+  };
+  const auto [m0, v0] = mean_var(none);
+  const auto [m1, v1] = mean_var(sticky);
+  const double se2 = v0 / 5 + v1 / 5, t = (m1 - m0) / std::sqrt(se2);
+  const double df = se2 * se2 / ((v0 / 5) * (v0 / 5) / 4 + (v1 / 5) * (v1 / 5) / 4);
+  MESSAGE("mean angle ", m0, " deg -> ", m1, " deg; Welch t = ", t, " on ", df, " df");
+  CHECK(t > demcal::stats::t_quantile(0.95, df));
 }
 
 TEST_CASE("repose test: the same seed gives the same heap, another seed another") {

@@ -581,6 +581,15 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
         st.push_back(p.start);
       }
       if (clash) continue;  // the declared model already has this mechanism's parameter
+      // Start the declared parameters where the current model put them, or where the config starts
+      // them if that fits better with the effect switched on: the current estimate may sit on a bound
+      // the missing mechanism pushed it to.
+      {
+        std::vector<double> from_config = st;
+        for (std::size_t j = 0; j < config.calibrate.size(); ++j) from_config[j] = config.calibrate[j].start;
+        const auto all = pr.all_groups();
+        if (pr.chi2(pr.predict(free, from_config, all)) < pr.chi2(pr.predict(free, st, all))) st = from_config;
+      }
       say(fmt::format("trying effect {}", name));
       CandidateScore c;
       c.effect = name;

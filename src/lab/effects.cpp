@@ -10,9 +10,12 @@ namespace demcal::lab {
 
 const std::vector<Effect>& effect_library() {
   // Ranges: the drag factor spans sphere-like (1) to flat, tumbling seeds (C_D up to ~4× a sphere's,
-  // Haider & Levenspiel); seed–powder γ up to 0.02 J/m² already holds a 2 mm seed to the plate at
-  // low impact speeds (pull-off 3πγR* ≈ 8× its weight at R* = 0.5 mm); k up to 0.6 covers measured
-  // e(v) of plant seeds and plastics; dγ/dw up to 0.5 J/m² per kg/kg gives +0.05 J/m² at 10 % water.
+  // Haider & Levenspiel); seed–powder γ up to 0.02 J/m²: a pull-off 3πγR* ≈ 8× a seed's weight at
+  // R* = 0.5 mm (it shows in sliding, where 2F_c adds to the friction load, far more than in a fast
+  // rebound, where the adhesion energy is ~10⁻⁴ of the impact's); k up to 0.6 covers measured
+  // e(v) of plant seeds and plastics; dγ/dw up to 0.05 J/m² per kg/kg gives +0.005 J/m² at 10 % water,
+  // which already lifts a seed's sliding angle from 40° to over 50° (the adhesion adds 2F_c to the
+  // friction load).
   static const std::vector<Effect> library{
       {"air_drag", "drag of still air on free-flying seeds and particles (paper Eq. 13-15), C_D times a shape factor",
        {{"air.drag_factor", 0.5, 4.0, 1.0}}},
@@ -23,7 +26,7 @@ const std::vector<Effect>& effect_library() {
       {"rolling_type_c", "seed-powder rolling resistance as the elastic-plastic spring-dashpot (type C) instead of constant torque",
        {{"seed-powder.rolling_damping_ratio", 0.0, 1.0, 0.3}}},
       {"moisture_cohesion", "surface energy rising with water content on every pair with powder, gamma(w) = gamma + slope w",
-       {{"powder.surface_energy_per_water_content", 0.0, 0.5, 0.02}}},
+       {{"powder.surface_energy_per_water_content", 0.0, 0.05, 0.002}}},
   };
   return library;
 }

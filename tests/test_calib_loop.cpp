@@ -1,0 +1,162 @@
+// Closing the loop on synthetic data: an undeclared effect is flagged, traced to the right mechanism
+// and removed from the residuals; no effect is added to data of the declared model; an effect
+// outside the candidates leaves structure reported as unexplained. DEM runs (a seed-sized sphere
+// dropped on the powder plate; a seed on the tilting plate), so these tests take tens of seconds.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "demcal/calib/executor.hpp"
+#include "demcal/calib/loop.hpp"
+#include "demcal/calib/run_store.hpp"
+#include "demcal/calib/synth.hpp"
+#include "demcal/core/error.hpp"
+#include "demcal/lab/registry.hpp"
+#include "support.hpp"
+
+using namespace demcal;
+using nlohmann::json;
+
+namespace {
+
+const json seed_and_powder = {{"seed.density", 1279},          {"seed.shear_modulus", 1.25e7}, {"seed.poisson_ratio", 0.3},
+                              {"powder.density", 1833},        {"powder.shear_modulus", 3e7},  {"powder.poisson_ratio", 0.296},
+                              {"seed-powder.static_friction", 0.78}, {"seed-powder.rolling_friction", 0.25}};
+
+calib::BatchRunner plain() {
+  return [](const std::vector<calib::RunRequest>& r) {
+    return calib::run_plainly(r, [](const std::string& t, const json& c) { return lab::make_virtual_test(t, c); });
+  };
+}
+
+// The declared model of the rebound cases: restitution calibrated, nothing else.
+calib::LoopConfig rebound_config(const std::vector<std::string>& candidates = {}) {
+  json j{{"schema", "demcal.loop/1"}, {"name", "test"}, {"fixed", seed_and_powder},
+         {"tests", {{"rebound", {{"body", "sphere"}}}}},
+         {"calibrate", json::array({{{"name", "seed-powder.restitution"}, {"low", 0.1}, {"high", 0.9}, {"start", 0.4}}})}};
+  if (!candidates.empty()) j["candidates"] = candidates;
+  return calib::loop_config_from_json(j);
+}
+
+calib::MeasurementData rebound_data(const json& extra_truth, std::uint64_t noise_seed) {
+  json params = seed_and_powder;
+  params["seed-powder.restitution"] = 0.45;
+  for (const auto& [k, v] : extra_truth.items()) params[k] = v;
+  const json truth{{"schema", "demcal.truth/1"}, {"parameters", params}, {"tests", {{"rebound", {{"body", "sphere"}}}}},
+                   {"units", {{"rebound_height", "mm"}, {"drop_height", "mm"}}},
+                   {"conditions", json::array({{{"test", "rebound"}, {"grid", {{"drop_height", {50, 100, 200, 350, 500, 700, 1000}}}}, {"replicates", 3}}})},
+                   {"noise", {{"relative", 0.02}, {"seed", noise_seed}}}};
+  return calib::synthesize(calib::truth_config_from_json(truth), plain());
+}
+
+double chi2_dof(const calib::ModelFit& m) { return m.chi2 / (m.n - m.k); }
+double heldout_chi2_n(const calib::ModelFit& m) { return m.heldout_chi2 / m.n; }
+
+void report(const std::string& name, const calib::LoopResult& r) {
+  const auto& b = r.rounds.front().model;
+  const auto& a = r.final_model;
+  MESSAGE(fmt::format("{}: effects [{}], ended because {}; chi2/dof {:.3g} -> {:.3g}, held-out chi2/n {:.3g} -> {:.3g}", name,
+                      fmt::join(a.effects, ", "), r.ended_because, chi2_dof(b), chi2_dof(a), heldout_chi2_n(b), heldout_chi2_n(a)));
+}
+
+// The undeclared effect is found: structure flagged before, the right effect adopted, χ²/dof near 1
+// after (in-sample and held-out), at least 3× smaller than before.
+void check_found(const calib::LoopResult& r, const std::string& effect) {
+  const auto& before = r.rounds.front().model;
+  CHECK_FALSE(before.consistent_with_noise);
+  CHECK(std::any_of(before.structure.begin(), before.structure.end(), [](const auto& s) { return s.significant; }));
+  REQUIRE(r.final_model.effects.size() == 1);
+  CHECK(r.final_model.effects.front() == effect);
+  CHECK(r.ended_because == "residuals consistent with noise");
+  CHECK(chi2_dof(r.final_model) < 2.5);
+  // Held out, the end conditions are extrapolations of the other six: a little above 1 is expected.
+  CHECK(heldout_chi2_n(r.final_model) < 4.0);
+  CHECK(chi2_dof(before) > 3 * chi2_dof(r.final_model));
+  CHECK(heldout_chi2_n(before) > 3 * heldout_chi2_n(r.final_model));
+}
+
+}  // namespace
+
+TEST_CASE("closing the loop: undeclared air drag on a falling seed is found (rebound against drop height)") {
+  const auto data = rebound_data({{"air.drag_factor", 1.6}}, 11);
+  const auto r = calib::run_loop(rebound_config(), data, plain());
+  report("air drag", r);
+  check_found(r, "air_drag");
+  const auto& a = r.final_model;
+  const auto it = std::find_if(a.free.begin(), a.free.end(), [](const auto& f) { return f.name == "air.drag_factor"; });
+  REQUIRE(it != a.free.end());
+  const std::size_t j = static_cast<std::size_t>(it - a.free.begin());
+  MESSAGE(fmt::format("drag factor {:.3f} +- {:.3f} (truth 1.6)", a.estimate[j], a.standard_error[j]));
+  CHECK(std::abs(a.estimate[j] - 1.6) < 4 * a.standard_error[j] + 0.1);
+}
+
+TEST_CASE("closing the loop: undeclared speed-dependent restitution is found, and not mistaken for drag") {
+  const auto data = rebound_data({{"seed-powder.restitution_velocity_exponent", 0.12}}, 12);
+  const auto r = calib::run_loop(rebound_config(), data, plain());
+  report("e(v)", r);
+  check_found(r, "velocity_dependent_restitution");
+}
+
+TEST_CASE("closing the loop: data of the declared model get no effect, over several noise seeds") {
+  for (std::uint64_t seed : {21, 22, 23}) {
+    const auto data = rebound_data(json::object(), seed);
+    const auto r = calib::run_loop(rebound_config(), data, plain());
+    report(fmt::format("null, seed {}", seed), r);
+    CHECK(r.final_model.effects.empty());
+    CHECK(chi2_dof(r.final_model) < 3);
+  }
+}
+
+TEST_CASE("closing the loop: an effect outside the candidates is reported as unexplained structure, not fitted by a wrong one") {
+  const auto data = rebound_data({{"air.drag_factor", 1.6}}, 13);
+  const auto r = calib::run_loop(rebound_config({"seed_powder_adhesion", "velocity_dependent_restitution", "rolling_type_c", "moisture_cohesion"}),
+                                 data, plain());
+  report("drag, not a candidate", r);
+  CHECK(r.final_model.effects.empty());
+  CHECK(r.ended_because == "no candidate effect explains the structure");
+  CHECK(std::any_of(r.final_model.structure.begin(), r.final_model.structure.end(), [](const auto& s) { return s.significant; }));
+  CHECK(chi2_dof(r.final_model) > 3);
+}
+
+TEST_CASE("closing the loop: moisture cohesion raises the sliding angle with water content and is found") {
+  // The experiment's files: a seed on the tilting plate at four water contents (demcal synth), the
+  // declared model with static friction only, adhesion and moisture as the candidates.
+  const std::string dir = std::string(DEMCAL_SOURCE_DIR) + "/experiments/closing-the-loop/";
+  const auto data = calib::synthesize(calib::read_truth_config(dir + "truth-moisture.json"), plain());
+  const auto config = calib::read_loop_config(dir + "config-incline.json");
+  const auto store_dir = test_support::fresh_dir("loop_moisture");
+  std::filesystem::create_directories(store_dir);
+  calib::RunStore store((store_dir / "runs.db").string());
+  calib::ExecutorOptions eo;
+  eo.jobs = 2;
+  const calib::BatchRunner parallel = [&](const std::vector<calib::RunRequest>& r) { return calib::run_all(r, store, eo); };
+  const auto r = calib::run_loop(config, data, parallel);
+  report("moisture", r);
+  check_found(r, "moisture_cohesion");
+  std::filesystem::remove_all(store_dir);
+}
+
+TEST_CASE("loop and truth configs: bad input names the field") {
+  auto base = json{{"schema", "demcal.loop/1"}, {"calibrate", json::array({{{"name", "seed-powder.restitution"}, {"low", 0.1}, {"high", 0.9}}})}};
+  auto bad = base;
+  bad["candidates"] = {"gravity_waves"};
+  CHECK_THROWS_WITH_AS(calib::loop_config_from_json(bad), doctest::Contains("candidates[0]"), core::InputError);
+  bad = base;
+  bad["calibrate"][0]["low"] = 0.95;
+  CHECK_THROWS_WITH_AS(calib::loop_config_from_json(bad), doctest::Contains("calibrate[0]"), core::InputError);
+  bad = base;
+  bad["surprise"] = 1;
+  CHECK_THROWS_WITH_AS(calib::loop_config_from_json(bad), doctest::Contains("surprise"), core::InputError);
+  const json records{{"schema", "demcal.measurements/1"}, {"records", json::array({{{"test", "rebound"}, {"value", 8.0}}})}};
+  CHECK_THROWS_WITH_AS(calib::measurements_from_json(records), doctest::Contains("records[0].uncertainty"), core::InputError);
+  const json reps{{"schema", "demcal.measurements/1"},
+                  {"records", json::array({{{"test", "rebound"}, {"replicates", {8.0, 8.4, 7.9}}}})}};
+  const auto d = calib::measurements_from_json(reps);
+  CHECK(d.records[0].value == doctest::Approx(8.1));
+  CHECK(d.records[0].uncertainty == doctest::Approx(std::sqrt((0.01 + 0.09 + 0.04) / 2 / 3)));
+  const json truth{{"schema", "demcal.truth/1"}, {"parameters", {{"seed.density", 1279}}},
+                   {"conditions", json::array({{{"test", "rebound"}}})}};
+  CHECK_THROWS_WITH_AS(calib::truth_config_from_json(truth), doctest::Contains("noise"), core::InputError);
+}
