@@ -175,7 +175,8 @@ struct Problem {
       const Eigen::MatrixXd A = J.transpose() * J;
       const Eigen::VectorXd g = J.transpose() * r;
       bool improved = false;
-      while (evals < max_evals && lambda < 1e10) {
+      // At most six damped tries per Jacobian: past that the step is below the response's noise.
+      for (int tries = 0; tries < 6 && evals < max_evals; ++tries) {
         Eigen::MatrixXd M = A;
         M.diagonal() += lambda * (A.diagonal().array() + 1e-12).matrix();
         const Eigen::VectorXd x = (u - M.ldlt().solve(g)).cwiseMax(0.0).cwiseMin(1.0);
@@ -581,21 +582,20 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
         st.push_back(p.start);
       }
       if (clash) continue;  // the declared model already has this mechanism's parameter
-      // Start the declared parameters where the current model put them, or where the config starts
-      // them if that fits better with the effect switched on: the current estimate may sit on a bound
-      // the missing mechanism pushed it to.
-      {
-        std::vector<double> from_config = st;
-        for (std::size_t j = 0; j < config.calibrate.size(); ++j) from_config[j] = config.calibrate[j].start;
-        const auto all = pr.all_groups();
-        if (pr.chi2(pr.predict(free, from_config, all)) < pr.chi2(pr.predict(free, st, all))) st = from_config;
-      }
       say(fmt::format("trying effect {}", name));
       CandidateScore c;
       c.effect = name;
       auto effects = current.effects;
       effects.push_back(name);
       c.fit = fit_model(pr, free, effects, st);
+      // Also from the config's starting point of the declared parameters: the current estimate may
+      // sit where the missing mechanism pushed it (on a bound), and a local fit keeps the better one.
+      std::vector<double> from_config = st;
+      for (std::size_t j = 0; j < config.calibrate.size(); ++j) from_config[j] = config.calibrate[j].start;
+      if (from_config != st) {
+        ModelFit other = fit_model(pr, free, effects, from_config);
+        if (other.chi2 < c.fit.chi2) c.fit = std::move(other);
+      }
       c.delta_aic = c.fit.aic - current.aic;
       c.delta_bic = c.fit.bic - current.bic;
       c.lr_p = stats::chi2_upper_tail(std::max(0.0, current.chi2 - c.fit.chi2), static_cast<double>(eff.parameters.size()));
