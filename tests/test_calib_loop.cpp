@@ -59,6 +59,9 @@ void report(const std::string& name, const calib::LoopResult& r) {
   const auto& a = r.final_model;
   MESSAGE(fmt::format("{}: effects [{}], ended because {}; chi2/dof {:.3g} -> {:.3g}, held-out chi2/n {:.3g} -> {:.3g}", name,
                       fmt::join(a.effects, ", "), r.ended_because, chi2_dof(b), chi2_dof(a), heldout_chi2_n(b), heldout_chi2_n(a)));
+  for (std::size_t k = 0; k < r.rounds.size(); ++k)
+    for (const auto& c : r.rounds[k].candidates)
+      MESSAGE(fmt::format("  round {} {}: chi2 {:.4g}, dAIC {:.4g}, {}", k + 1, c.effect, c.fit.chi2, c.delta_aic, c.verdict));
 }
 
 // The undeclared effect is found: structure flagged before, the right effect adopted, χ²/dof near 1

@@ -9,6 +9,7 @@
 
 #include "demcal/calib/inversion.hpp"
 #include "demcal/core/error.hpp"
+#include "demcal/core/json_field.hpp"
 #include "demcal/core/quantity.hpp"
 #include "demcal/core/version.hpp"
 #include "demcal/doe/design.hpp"
@@ -33,15 +34,9 @@ namespace {
 
 // ------------------------------------------------------------------------------------------ parsing
 
-void check_keys(const json& j, const std::string& field, const std::set<std::string>& allowed) {
-  if (!j.is_object()) throw InputError(field.empty() ? "config" : field, "must be a JSON object");
-  for (const auto& [key, value] : j.items())
-    if (!allowed.count(key)) {
-      std::string known;
-      for (const auto& k : allowed) known += (known.empty() ? "" : ", ") + k;
-      throw InputError(field.empty() ? key : field + "." + key, "unknown key; allowed: " + known);
-    }
-}
+using core::check_keys;
+using core::required_number;
+using core::required_text;
 
 template <class T>
 T get(const json& j, const std::string& key, const std::string& field, T fallback) {
@@ -53,47 +48,21 @@ T get(const json& j, const std::string& key, const std::string& field, T fallbac
   }
 }
 
-double number(const json& j, const std::string& key, const std::string& field) {
-  if (!j.contains(key)) throw InputError(field + "." + key, "is required");
-  if (!j.at(key).is_number()) throw InputError(field + "." + key, "must be a number");
-  const double v = j.at(key).get<double>();
-  if (!std::isfinite(v)) throw InputError(field + "." + key, "must be finite");
-  return v;
-}
-
-std::string text(const json& j, const std::string& key, const std::string& field) {
-  if (!j.contains(key) || !j.at(key).is_string()) throw InputError(field + "." + key, "is required (a string)");
-  return j.at(key).get<std::string>();
-}
-
 // Display units a measurement may be written in, and their SI factor.
 Measurement measurement_from(const json& j, const std::string& field) {
   check_keys(j, field, {"value", "unit", "spread"});
   Measurement m;
-  m.unit = text(j, "unit", field);
-  double to_si = 1;
-  if (m.unit == "mm") to_si = 1e-3;
-  else if (m.unit == "deg") to_si = std::numbers::pi / 180;
-  else if (m.unit == "m" || m.unit == "rad" || m.unit == "-") to_si = 1;
-  else throw InputError(field + ".unit", fmt::format("'{}' is not a measurement unit; allowed: mm, m, deg, rad, -", m.unit));
+  m.unit = required_text(j, "unit", field);
+  const double to_si = core::display_unit_factor(m.unit, field + ".unit");
   m.per_si = 1 / to_si;
-  m.value = number(j, "value", field) * to_si;
-  m.spread = j.contains("spread") ? number(j, "spread", field) * to_si : 0;
+  m.value = required_number(j, "value", field) * to_si;
+  m.spread = j.contains("spread") ? required_number(j, "spread", field) * to_si : 0;
   if (m.spread < 0) throw InputError(field + ".spread", "must be >= 0");
   return m;
 }
 
 core::Parameter parameter(const std::string& name, double value, const std::string& field) {
-  core::Parameter p;
-  p.name = name;
-  p.value = value;
-  const auto dot = name.rfind('.');
-  if (dot == std::string::npos || dot == 0 || dot + 1 == name.size())
-    throw InputError(field, fmt::format("'{}' must be <scope>.<quantity>, e.g. powder-powder.restitution", name));
-  const core::QuantityKind& kind = core::quantity_kind(p.quantity(), field);
-  core::require_quantity(kind, value, field);
-  p.unit = kind.unit;
-  return p;
+  return core::make_parameter(name, value, field);
 }
 
 using lab::swapped_pair_name;
@@ -166,8 +135,8 @@ CampaignConfig campaign_from_json(const json& j) {
       const json& s = j["single_factor"][k];
       check_keys(s, field, {"test", "parameter", "values", "form", "replicates", "measured"});
       SingleFactorStage st;
-      st.test = text(s, "test", field);
-      st.parameter = text(s, "parameter", field);
+      st.test = required_text(s, "test", field);
+      st.parameter = required_text(s, "parameter", field);
       st.values = get<std::vector<double>>(s, "values", field, {});
       std::set<double> distinct(st.values.begin(), st.values.end());
       if (distinct.size() < 4) throw InputError(field + ".values", "needs at least 4 distinct values (a quadratic fit has 3 coefficients)");
@@ -187,7 +156,7 @@ CampaignConfig campaign_from_json(const json& j) {
     const json& s = j["screening"];
     check_keys(s, "screening", {"test", "factors", "runs", "center_points", "alpha", "measured", "enabled"});
     c.screening.enabled = get<bool>(s, "enabled", "screening", true);
-    c.screening.test = text(s, "test", "screening");
+    c.screening.test = required_text(s, "test", "screening");
     if (!s.contains("factors")) throw InputError("screening.factors", "is required");
     c.screening.factors = doe::factors_from_json(s["factors"], "screening.factors");
     for (std::size_t f = 0; f < c.screening.factors.size(); ++f) {
@@ -234,7 +203,7 @@ CampaignConfig campaign_from_json(const json& j) {
       const json& t = s["tests"][k];
       check_keys(t, field, {"test", "measured"});
       JointResponse r;
-      r.test = text(t, "test", field);
+      r.test = required_text(t, "test", field);
       if (!seen.insert(r.test).second) throw InputError(field + ".test", fmt::format("'{}' is listed twice", r.test));
       if (!t.contains("measured")) throw InputError(field + ".measured", "is required: the lab value this response is calibrated to");
       r.measured = measurement_from(t["measured"], field + ".measured");
@@ -297,15 +266,7 @@ CampaignConfig campaign_from_json(const json& j) {
 }
 
 CampaignConfig read_campaign(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("config", "cannot read " + path);
-  json j;
-  try {
-    j = json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw InputError("config", fmt::format("{} is not valid JSON: {}", path, e.what()));
-  }
-  return campaign_from_json(j);
+  return campaign_from_json(core::read_json_file(path, "config"));
 }
 
 // ------------------------------------------------------------------------------------------ running

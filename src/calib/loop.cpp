@@ -175,8 +175,7 @@ struct Problem {
       const Eigen::MatrixXd A = J.transpose() * J;
       const Eigen::VectorXd g = J.transpose() * r;
       bool improved = false;
-      // At most six damped tries per Jacobian: past that the step is below the response's noise.
-      for (int tries = 0; tries < 6 && evals < max_evals; ++tries) {
+      while (evals < max_evals && lambda < 1e10) {
         Eigen::MatrixXd M = A;
         M.diagonal() += lambda * (A.diagonal().array() + 1e-12).matrix();
         const Eigen::VectorXd x = (u - M.ldlt().solve(g)).cwiseMax(0.0).cwiseMin(1.0);
@@ -197,7 +196,7 @@ struct Problem {
   }
 };
 
-void analyse(Problem& pr, ModelFit& m, double alpha) {
+void analyse(Problem& pr, ModelFit& m, double alpha, double structure_alpha) {
   const auto& recs = pr.data.records;
   const std::size_t n = recs.size();
   m.n = static_cast<int>(n);
@@ -261,7 +260,7 @@ void analyse(Problem& pr, ModelFit& m, double alpha) {
   bool any = false;
   for (std::size_t s = 0; s < m.structure.size(); ++s) {
     m.structure[s].p_adjusted = adj[s];
-    m.structure[s].significant = adj[s] < alpha;
+    m.structure[s].significant = adj[s] < structure_alpha;
     any = any || m.structure[s].significant;
   }
   const bool chi2_ok = std::isnan(m.chi2_p) || m.chi2_p >= alpha;
@@ -298,7 +297,7 @@ ModelFit fit_model(Problem& pr, std::vector<FreeParameter> free, std::vector<std
       for (std::size_t j = 0; j < k; ++j) m.standard_error[j] = std::sqrt(std::max(0.0, cov(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(j))));
     }
   }
-  analyse(pr, m, pr.config.alpha);
+  analyse(pr, m, pr.config.alpha, pr.config.structure_alpha);
   m.evaluations = pr.evaluations - before;
   return m;
 }
@@ -424,7 +423,7 @@ core::ReportSection round_section(const Problem& pr, const LoopRound& round, std
 
 LoopConfig loop_config_from_json(const json& j) {
   core::check_keys(j, "", {"schema", "name", "profile", "seed", "fixed", "tests", "calibrate", "candidates", "alpha",
-                           "min_aic_gain", "max_heldout_ratio", "max_effects", "max_evaluations", "heldout_evaluations", "jobs", "notes"});
+                           "structure_alpha", "min_aic_gain", "max_heldout_ratio", "max_effects", "max_evaluations", "heldout_evaluations", "jobs", "notes"});
   if (core::required_text(j, "schema", "loop") != loop_schema) throw InputError("schema", fmt::format("must be \"{}\"", loop_schema));
   LoopConfig c;
   c.canonical_text = j.dump();
@@ -478,6 +477,7 @@ LoopConfig loop_config_from_json(const json& j) {
     target = static_cast<int>(v);
   };
   num("alpha", c.alpha, 1e-6, 0.5);
+  num("structure_alpha", c.structure_alpha, 1e-6, 0.5);
   num("min_aic_gain", c.min_aic_gain, 0, 1e6);
   num("max_heldout_ratio", c.max_heldout_ratio, 0.01, 1);
   integer("max_effects", c.max_effects, 0, 10);
@@ -491,15 +491,7 @@ LoopConfig loop_config_from_json(const json& j) {
 }
 
 LoopConfig read_loop_config(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("config", "cannot open " + path);
-  json j;
-  try {
-    in >> j;
-  } catch (const json::exception& e) {
-    throw InputError("config", fmt::format("{} is not valid JSON: {}", path, e.what()));
-  }
-  return loop_config_from_json(j);
+  return loop_config_from_json(core::read_json_file(path, "config"));
 }
 
 RunRequest record_request(const LoopConfig& config, const MeasurementRecord& record, const core::ParameterSet& params) {
@@ -658,8 +650,9 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
   intro.notes.push_back(fmt::format("{} records of {} condition(s) from {}; tests: {}; profile {}, seed {}.", data.records.size(),
                                     pr.group_record.size(), data.source, fmt::join(pr.tests, ", "), config.profile, config.seed));
   intro.notes.push_back(fmt::format("Candidate effects: {}. Adoption: dAIC <= -{}, dBIC < 0, likelihood-ratio p < {}, the strongest flagged "
-                                    "structure no longer significant, held-out chi2 at most {} of the current model's.",
-                                    fmt::join(config.candidates, ", "), config.min_aic_gain, config.alpha, config.max_heldout_ratio));
+                                    "structure no longer significant (Holm p >= {}), held-out chi2 at most {} of the current model's.",
+                                    fmt::join(config.candidates, ", "), config.min_aic_gain, config.alpha, config.structure_alpha,
+                                    config.max_heldout_ratio));
   rep.sections.push_back(intro);
   for (std::size_t k = 0; k < result.rounds.size(); ++k) rep.sections.push_back(round_section(pr, result.rounds[k], k));
   const ErrorMetrics b_in = metrics(data, first.predicted, pr.response_of), a_in = metrics(data, current.predicted, pr.response_of);

@@ -106,15 +106,7 @@ MeasurementData measurements_from_json(const json& j, const std::string& source)
 MeasurementData read_measurements(const std::string& path) {
   const bool csv = path.size() >= 4 && path.substr(path.size() - 4) == ".csv";
   if (!csv) {
-    std::ifstream in(path);
-    if (!in) throw InputError("measurements", "cannot open " + path);
-    json j;
-    try {
-      in >> j;
-    } catch (const json::exception& e) {
-      throw InputError("measurements", fmt::format("{} is not valid JSON: {}", path, e.what()));
-    }
-    return measurements_from_json(j, path);
+    return measurements_from_json(core::read_json_file(path, "measurements"), path);
   }
   const core::CsvTable t = core::CsvTable::read(path);
   MeasurementData d;

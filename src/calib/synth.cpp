@@ -80,15 +80,7 @@ TruthConfig truth_config_from_json(const json& j) {
 }
 
 TruthConfig read_truth_config(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("truth", "cannot open " + path);
-  json j;
-  try {
-    in >> j;
-  } catch (const json::exception& e) {
-    throw InputError("truth", fmt::format("{} is not valid JSON: {}", path, e.what()));
-  }
-  return truth_config_from_json(j);
+  return truth_config_from_json(core::read_json_file(path, "truth"));
 }
 
 MeasurementData synthesize(const TruthConfig& truth, const BatchRunner& runner) {

@@ -1,6 +1,7 @@
 #include "demcal/core/json_field.hpp"
 
 #include <cmath>
+#include <fstream>
 #include <numbers>
 #include <utility>
 #include <vector>
@@ -30,6 +31,16 @@ double required_number(const json& j, const std::string& key, const std::string&
 std::string required_text(const json& j, const std::string& key, const std::string& field) {
   if (!j.contains(key) || !j.at(key).is_string()) throw InputError(field + "." + key, "is required (a string)");
   return j.at(key).get<std::string>();
+}
+
+json read_json_file(const std::string& path, const std::string& field) {
+  std::ifstream in(path);
+  if (!in) throw InputError(field, "cannot read " + path);
+  try {
+    return json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw InputError(field, fmt::format("{} is not valid JSON: {}", path, e.what()));
+  }
 }
 
 double display_unit_factor(std::string_view unit, const std::string& field) {

@@ -37,7 +37,11 @@ struct LoopConfig {
   std::map<std::string, nlohmann::json> test_configs;
   std::vector<FreeParameter> calibrate;
   std::vector<std::string> candidates;  // effect names the loop may add; default: the whole library
-  double alpha = 0.05;                  // significance level of every test
+  double alpha = 0.05;                  // significance level of the misfit tests (χ², lack of fit, LR)
+  // Level of the structure tests (Holm-adjusted): stricter than alpha because a DEM response carries
+  // its own discretization noise (~0.3 %), which a good fit leaves as weak trends in residuals of
+  // a 1 % measurement; only strong structure is taken as a missing mechanism.
+  double structure_alpha = 0.01;
   double min_aic_gain = 10;             // an adopted effect lowers AIC by at least this
   double max_heldout_ratio = 0.8;       // ... and its held-out χ² is at most this share of the current
   int max_effects = 3;

@@ -27,6 +27,9 @@ void check_keys(const nlohmann::json& j, const std::string& field, const std::se
 double required_number(const nlohmann::json& j, const std::string& key, const std::string& field);
 std::string required_text(const nlohmann::json& j, const std::string& key, const std::string& field);
 
+// The JSON document in the file at `path`; InputError naming `field` if it cannot be read or parsed.
+nlohmann::json read_json_file(const std::string& path, const std::string& field);
+
 // SI factor of a display unit a user may write measured values and conditions in: the value in SI
 // is value × factor. Known: m, mm, rad, deg, s, m/s, mm/s, rad/s, deg/s, kg, g, %, -, J/m^2, Pa;
 // anything else is an InputError naming `field` and the list.
