@@ -421,6 +421,36 @@ core::ReportSection round_section(const Problem& pr, const LoopRound& round, std
 
 // ------------------------------------------------------------------------------------ config
 
+void read_run_settings(const json& j, std::string& profile, std::uint64_t& seed) {
+  if (j.contains("profile")) {
+    profile = core::required_text(j, "profile", "config");
+    lab::RunOptions o;
+    o.profile = profile;
+    o.validate();
+  }
+  if (j.contains("seed")) seed = core::get_as<std::uint64_t>(j["seed"], "seed");
+}
+
+std::vector<core::Parameter> parameters_from_object(const json& j, const std::string& field) {
+  if (!j.is_object()) throw InputError(field, "must be an object of name: value (SI)");
+  std::vector<core::Parameter> out;
+  for (const auto& [name, v] : j.items()) {
+    if (!v.is_number()) throw InputError(field + "." + name, "must be a number (SI)");
+    out.push_back(core::make_parameter(name, v.get<double>(), field + "." + name));
+  }
+  return out;
+}
+
+std::map<std::string, json> test_configs_from(const json& j, const std::string& field) {
+  if (!j.is_object()) throw InputError(field, "must be an object of test name: config");
+  std::map<std::string, json> out;
+  for (const auto& [name, cfg] : j.items()) {
+    lab::make_virtual_test(name, cfg);  // validates the name and the config
+    out[name] = cfg;
+  }
+  return out;
+}
+
 LoopConfig loop_config_from_json(const json& j) {
   core::check_keys(j, "", {"schema", "name", "profile", "seed", "fixed", "tests", "calibrate", "candidates", "alpha",
                            "structure_alpha", "min_aic_gain", "max_heldout_ratio", "max_effects", "max_evaluations", "heldout_evaluations", "jobs", "notes"});
@@ -428,28 +458,12 @@ LoopConfig loop_config_from_json(const json& j) {
   LoopConfig c;
   c.canonical_text = j.dump();
   c.name = j.contains("name") ? core::required_text(j, "name", "loop") : "loop";
-  if (j.contains("profile")) {
-    c.profile = core::required_text(j, "profile", "loop");
-    lab::RunOptions o;
-    o.profile = c.profile;
-    o.validate();
-  }
-  if (j.contains("seed")) c.seed = core::get_as<std::uint64_t>(j["seed"], "seed");
+  read_run_settings(j, c.profile, c.seed);
   if (j.contains("fixed")) {
-    if (!j["fixed"].is_object()) throw InputError("fixed", "must be an object of name: value");
-    for (const auto& [name, v] : j["fixed"].items()) {
-      if (!v.is_number()) throw InputError("fixed." + name, "must be a number (SI)");
-      c.fixed.push_back(core::make_parameter(name, v.get<double>(), "fixed." + name));
-      c.fixed.back().source = "fixed";
-    }
+    c.fixed = parameters_from_object(j["fixed"], "fixed");
+    for (auto& p : c.fixed) p.source = "fixed";
   }
-  if (j.contains("tests")) {
-    if (!j["tests"].is_object()) throw InputError("tests", "must be an object of test name: config");
-    for (const auto& [name, cfg] : j["tests"].items()) {
-      lab::make_virtual_test(name, cfg);  // validates the name and the config
-      c.test_configs[name] = cfg;
-    }
-  }
+  if (j.contains("tests")) c.test_configs = test_configs_from(j["tests"], "tests");
   if (!j.contains("calibrate") || !j["calibrate"].is_array() || j["calibrate"].empty())
     throw InputError("calibrate", "is required: a non-empty array of {name, low, high[, start]}");
   for (std::size_t k = 0; k < j["calibrate"].size(); ++k)

@@ -19,23 +19,10 @@ TruthConfig truth_config_from_json(const json& j) {
   core::check_keys(j, "", {"schema", "profile", "seed", "parameters", "tests", "units", "conditions", "noise", "notes"});
   if (core::required_text(j, "schema", "truth") != truth_schema) throw InputError("schema", fmt::format("must be \"{}\"", truth_schema));
   TruthConfig t;
-  if (j.contains("profile")) {
-    t.profile = core::required_text(j, "profile", "truth");
-    lab::RunOptions o;
-    o.profile = t.profile;
-    o.validate();
-  }
-  if (j.contains("seed")) t.seed = core::get_as<std::uint64_t>(j["seed"], "seed");
-  if (!j.contains("parameters") || !j["parameters"].is_object()) throw InputError("parameters", "is required: an object of name: SI value");
-  for (const auto& [name, v] : j["parameters"].items()) {
-    if (!v.is_number()) throw InputError("parameters." + name, "must be a number (SI)");
-    t.parameters.push_back(core::make_parameter(name, v.get<double>(), "parameters." + name));
-  }
-  if (j.contains("tests"))
-    for (const auto& [name, cfg] : j["tests"].items()) {
-      lab::make_virtual_test(name, cfg);
-      t.test_configs[name] = cfg;
-    }
+  read_run_settings(j, t.profile, t.seed);
+  if (!j.contains("parameters")) throw InputError("parameters", "is required: an object of name: SI value");
+  t.parameters = parameters_from_object(j["parameters"], "parameters");
+  if (j.contains("tests")) t.test_configs = test_configs_from(j["tests"], "tests");
   if (j.contains("units"))
     for (const auto& [name, u] : j["units"].items()) {
       t.units[name] = core::get_as<std::string>(u, "units." + name);

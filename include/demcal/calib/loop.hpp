@@ -53,6 +53,12 @@ struct LoopConfig {
 
 // Strict parse (unknown keys, bad ranges, unknown effects and parameters are InputErrors naming the field).
 LoopConfig loop_config_from_json(const nlohmann::json& j);
+
+// Parts shared by the loop and truth configs: "profile" and "seed" (if present) into the targets,
+// a {name: SI value} object as parameters, a {test: config} object validated by building each test.
+void read_run_settings(const nlohmann::json& j, std::string& profile, std::uint64_t& seed);
+std::vector<core::Parameter> parameters_from_object(const nlohmann::json& j, const std::string& field);
+std::map<std::string, nlohmann::json> test_configs_from(const nlohmann::json& j, const std::string& field);
 LoopConfig read_loop_config(const std::string& path);
 
 struct StructureFinding {
