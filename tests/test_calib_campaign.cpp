@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <fmt/format.h>
 #include <numbers>
@@ -9,6 +10,8 @@
 
 #include "demcal/calib/campaign.hpp"
 #include "demcal/core/error.hpp"
+#include "demcal/core/parameter_set.hpp"
+#include <unistd.h>
 
 using namespace demcal;
 using nlohmann::json;
@@ -102,6 +105,30 @@ TEST_CASE("campaign chain on identity tests: sweep, screening, ascent, Box-Behnk
   CHECK(result.parameters.get("powder-powder.surface_energy").source == "calibrated");
   // 6 sweep + 13 PB + 6 path + 17 BBD + 5 verification runs.
   CHECK(runs == 6 + 13 + 6 + 17 + 5);
+}
+
+TEST_CASE("the exported parameter set, read back from its file, reproduces the verification runs") {
+  const auto config = calib::campaign_from_json(identity_campaign());
+  const auto factory = calib::campaign_test_factory(config);
+  const calib::BatchRunner plain = [&](const std::vector<calib::RunRequest>& r) { return calib::run_plainly(r, factory); };
+  const auto result = calib::run_campaign(config, plain);
+  const auto path = std::filesystem::temp_directory_path() / fmt::format("demcal_test_export_{}.json", ::getpid());
+  core::write_parameter_set(result.parameters, path.string());
+  const core::ParameterSet back = core::read_parameter_set(path.string());
+  std::filesystem::remove(path);
+  // The verification as a user would repeat it: the screening test at the verification seeds, on the file's set.
+  const auto& ver = result.summary["verification"];
+  REQUIRE(ver["y"].size() == static_cast<std::size_t>(config.verification.replicates));
+  for (int r = 0; r < config.verification.replicates; ++r) {
+    calib::RunRequest q;
+    q.test = config.screening.test;
+    q.config = config.identity_tests.at(q.test);
+    q.params = back;
+    q.options.profile = config.profile;
+    q.options.seed = config.seed + config.verification.seed_offset + static_cast<std::uint64_t>(r);
+    const double y = calib::run_plainly({q}, factory).front().value("repose_angle") * config.screening.measured.per_si;
+    CHECK(y == doctest::Approx(ver["y"][static_cast<std::size_t>(r)].get<double>()).epsilon(1e-12));
+  }
 }
 
 TEST_CASE("campaign config errors name the field before any run") {
