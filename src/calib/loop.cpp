@@ -387,7 +387,7 @@ json fit_json(const Problem& pr, const ModelFit& m) {
   return j;
 }
 
-core::ReportSection round_section(const Problem& pr, const LoopRound& round, std::size_t index) {
+core::ReportSection round_section(const LoopRound& round, std::size_t index) {
   const ModelFit& m = round.model;
   core::ReportSection s;
   s.title = fmt::format("Round {}: model {}", index + 1, m.effects.empty() ? "as declared" : "+ " + fmt::format("{}", fmt::join(m.effects, " + ")));
@@ -413,7 +413,6 @@ core::ReportSection round_section(const Problem& pr, const LoopRound& round, std
                          c.heldout_ratio < 0 ? "-" : g4(c.heldout_ratio), c.verdict});
     s.tables.push_back(ct);
   }
-  (void)pr;
   return s;
 }
 
@@ -668,7 +667,7 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
                                     fmt::join(config.candidates, ", "), config.min_aic_gain, config.alpha, config.structure_alpha,
                                     config.max_heldout_ratio));
   rep.sections.push_back(intro);
-  for (std::size_t k = 0; k < result.rounds.size(); ++k) rep.sections.push_back(round_section(pr, result.rounds[k], k));
+  for (std::size_t k = 0; k < result.rounds.size(); ++k) rep.sections.push_back(round_section(result.rounds[k], k));
   const ErrorMetrics b_in = metrics(data, first.predicted, pr.response_of), a_in = metrics(data, current.predicted, pr.response_of);
   const ErrorMetrics b_out = metrics(data, first.heldout_predicted, pr.response_of), a_out = metrics(data, current.heldout_predicted, pr.response_of);
   core::ReportSection ba;

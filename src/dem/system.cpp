@@ -165,6 +165,11 @@ Vec3 System::sphere_drag(std::size_t i) const {
   return options_.air.enabled ? options_.air.force(v_[i], 2.0 * radius_[i]) : Vec3::Zero();
 }
 
+void System::half_kick(std::size_t i, double half, const Vec3& g) {
+  if (inv_mass_[i] > 0.0) v_[i] += half * ((f_[i] + sphere_drag(i)) * inv_mass_[i] + g);
+  w_[i] += (half * inv_inertia_[i]) * t_[i];
+}
+
 void System::set_body_velocity(std::size_t b, const Vec3& v, const Vec3& angular_velocity) {
   Body& body = bodies_.at(b);
   if (!v.allFinite() || !angular_velocity.allFinite())
@@ -686,8 +691,7 @@ void System::step() {
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       if (body_of_[i] < 0) {
-        if (inv_mass_[i] > 0.0) v_[i] += half * ((f_[i] + sphere_drag(i)) * inv_mass_[i] + g);
-        w_[i] += (half * inv_inertia_[i]) * t_[i];
+        half_kick(i, half, g);
         x_[i] += dt * v_[i];
       }
       max_disp2 = std::max(max_disp2, (x_[i] - x_build_[i]).squaredNorm());
@@ -726,10 +730,7 @@ void System::step() {
   auto kick = [&](bool& bad) {
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      if (body_of_[i] < 0) {
-        if (inv_mass_[i] > 0.0) v_[i] += half * ((f_[i] + sphere_drag(i)) * inv_mass_[i] + g);
-        w_[i] += (half * inv_inertia_[i]) * t_[i];
-      }
+      if (body_of_[i] < 0) half_kick(i, half, g);
       bad = bad || !x_[i].allFinite() || !v_[i].allFinite() || !w_[i].allFinite();
     }
   };

@@ -205,6 +205,8 @@ private:
   void place_members(const Body& b, const Vec3& omega);
   void kick_bodies(double half);
   Vec3 sphere_drag(std::size_t i) const;  // air drag on free sphere i [N]; zero without air
+  // v += Δt/2·(F/m + g), ω += Δt/2·T/I for free sphere i (both half-kicks of velocity Verlet).
+  void half_kick(std::size_t i, double half, const Vec3& g);
   template <class Wall>
   void set_motion(Wall& w, const std::string& field, const Vec3& velocity, const Vec3& angular_velocity, const Vec3& pivot);
   // Overlap of particle i with wall k (−∞ if outside a disc wall's radius).
