@@ -77,6 +77,60 @@ TEST_CASE("rolling distance falls with seed-powder rolling friction") {
   CHECK(low.value("rolling_distance") > 1.5 * high.value("rolling_distance"));
 }
 
+TEST_CASE("glued powder bed: rebound, sliding and rolling keep their trends on the bed") {
+  PowderPlate bed;  // the real 0.212 mm powder
+  bed.bed = true;
+  ReboundConfig rc;
+  rc.drop_height = 0.05;
+  rc.orientations_quick = 3;
+  rc.plate = bed;
+  const ReboundTest rebound(rc);
+  const Responses r_low = rebound.run(with("seed-powder.restitution", 0.1), quick());
+  const Responses r_high = rebound.run(with("seed-powder.restitution", 0.5), quick());
+  CHECK(r_low.diagnostics["plate"]["bed_spheres"].get<int>() > 1000);
+  CHECK(r_high.value("rebound_height") > 2 * r_low.value("rebound_height"));
+  CHECK(r_high.value("rebound_height") < 0.25 * 0.05);  // below e²·H
+
+  // The seed only has to slip 0.5 mm: a 3 mm margin of bed is enough. Each run starts 6° below
+  // atan(μs). Bumps cannot make sliding easier than on a flat plate of the same friction.
+  std::vector<double> angles;
+  for (double mu : {0.4, 0.8}) {
+    InclineConfig ic;
+    ic.start_angle_quick = std::atan(mu) - 6 * degree;
+    ic.tilt_rate_quick = 10 * degree;
+    ic.plate = bed;
+    ic.plate.bed_margin = 3e-3;
+    const Responses r = InclineTest(ic).run(with("seed-powder.static_friction", mu), quick());
+    MESSAGE(fmt::format("mu_s {}: sliding on the 0.212 mm bed at {:.2f} deg, atan(mu_s) {:.2f} deg ({:.1f} s wall)", mu,
+                        r.value("sliding_angle") / degree, std::atan(mu) / degree, r.diagnostics["wall_time_s"].get<double>()));
+    CHECK(r.diagnostics["slid"].get<bool>());
+    CHECK(r.value("sliding_angle") > std::atan(mu) - 0.5 * degree);
+    angles.push_back(r.value("sliding_angle"));
+  }
+  CHECK(angles[1] > angles[0] + 10 * degree);
+
+  // Rolling on a 0.5 mm bed (a 0.212 mm bed along the whole path is ~10^5 spheres: README), one
+  // straight release.
+  RollingConfig lc;
+  lc.releases_quick = 1;
+  lc.plate = bed;
+  lc.plate.bed_diameter = 0.5e-3;
+  lc.bed_length = 0.1;
+  lc.bed_half_width = 0.02;
+  const RollingTest rolling(lc);
+  const Responses l_low = rolling.run(with("seed-powder.rolling_friction", 0.05), quick());
+  const Responses l_high = rolling.run(with("seed-powder.rolling_friction", 0.5), quick());
+  MESSAGE(fmt::format("on the bed: rebound e 0.1 -> {:.3f} mm, 0.5 -> {:.3f} mm; rolling mu_r 0.05 -> {:.2f} mm, 0.5 -> {:.2f} mm",
+                      r_low.value("rebound_height") * 1e3, r_high.value("rebound_height") * 1e3,
+                      l_low.value("rolling_distance") * 1e3, l_high.value("rolling_distance") * 1e3));
+  for (const Responses* r : {&l_low, &l_high})
+    for (const auto& run : r->diagnostics["runs"]) {
+      CHECK(run["came_to_rest"].get<bool>());
+      CHECK(!run.contains("warning"));  // the seed stayed on the bed
+    }
+  CHECK(l_low.value("rolling_distance") > 1.3 * l_high.value("rolling_distance"));
+}
+
 TEST_CASE("seed tests: registry, factors and bad configs name the field") {
   CHECK(virtual_test_names() == std::vector<std::string>{"rebound", "incline", "rolling", "repose", "suspension", "mixing"});
   for (const std::string name : {"repose", "mixing"}) {
@@ -104,6 +158,17 @@ TEST_CASE("seed tests: registry, factors and bad configs name the field") {
     FAIL("expected an InputError");
   } catch (const core::InputError& e) {
     CHECK(e.field() == "rolling.incline_angle_deg");
+  }
+  for (const auto& [config, field] : std::vector<std::pair<nlohmann::json, std::string>>{
+           {{{"plate", "carpet"}}, "rebound.plate"},
+           {{{"plate", "bed"}, {"bed_diameter", 1.0}}, "rebound.bed_diameter"},
+           {{{"bed_margin", -1}}, "rebound.bed_margin"}}) {
+    try {
+      make_virtual_test("rebound", config);
+      FAIL("expected an InputError for " << config.dump());
+    } catch (const core::InputError& e) {
+      CHECK(e.field() == field);
+    }
   }
   core::ParameterSet missing = paper_set();
   std::erase_if(missing.parameters, [](const core::Parameter& p) { return p.name == "seed-powder.restitution"; });

@@ -62,6 +62,8 @@ std::size_t System::add_sphere(const SphereSpec& s) {
   inv_mass_.push_back(s.fixed ? 0.0 : 1.0 / m);
   inv_inertia_.push_back(s.rotation_locked || s.fixed ? 0.0 : 1.0 / (0.4 * m * s.radius * s.radius));
   material_.push_back(static_cast<std::uint32_t>(s.material));
+  fixed_.push_back(s.fixed ? 1 : 0);
+  group_of_.push_back(-1);
   body_of_.push_back(-1);
   body_offset_.push_back(Vec3::Zero());
   mesh_hist_.emplace_back();
@@ -228,6 +230,49 @@ void System::set_wall_motion(std::size_t k, const Vec3& velocity, const Vec3& an
   set_motion(walls_[k], fmt::format("walls[{}]", k), velocity, angular_velocity, pivot);
 }
 
+std::size_t System::add_kinematic_group(const std::vector<std::size_t>& fixed_spheres) {
+  const std::string field = fmt::format("kinematic_groups[{}]", groups_.size());
+  KinematicGroup g;
+  for (std::size_t i : fixed_spheres) {
+    if (i >= x_.size()) throw InputError(field, fmt::format("particle {} must be < {}", i, x_.size()));
+    if (!fixed_[i]) throw InputError(field, fmt::format("particle {} must be a fixed sphere", i));
+    if (group_of_[i] >= 0) throw InputError(field, fmt::format("particle {} is already in group {}", i, group_of_[i]));
+    group_of_[i] = static_cast<std::int32_t>(groups_.size());
+    g.members.push_back(static_cast<std::uint32_t>(i));
+  }
+  groups_.push_back(std::move(g));
+  list_valid_ = false;
+  return groups_.size() - 1;
+}
+
+void System::set_group_motion(std::size_t k, const Vec3& velocity, const Vec3& angular_velocity, const Vec3& pivot) {
+  if (k >= groups_.size()) throw InputError("kinematic_groups", fmt::format("index {} must be < {}", k, groups_.size()));
+  KinematicGroup& g = groups_[k];
+  set_motion(g, fmt::format("kinematic_groups[{}]", k), velocity, angular_velocity, pivot);
+  for (std::uint32_t i : g.members) {
+    v_[i] = g.velocity + g.angular_velocity.cross(x_[i] - g.pivot);
+    w_[i] = g.angular_velocity;
+  }
+}
+
+double System::move_groups(double dt) {
+  double max_disp2 = 0.0;
+  for (KinematicGroup& g : groups_) {
+    const double wn = g.angular_velocity.norm();
+    if (wn == 0.0 && g.velocity.squaredNorm() == 0.0) continue;
+    const Eigen::Matrix3d turn = Eigen::AngleAxisd(wn * dt, wn > 0.0 ? Vec3(g.angular_velocity / wn) : Vec3::UnitZ())
+                                     .toRotationMatrix();
+    const Vec3 pivot = g.pivot + dt * g.velocity;
+    for (std::uint32_t i : g.members) {
+      x_[i] = pivot + turn * (x_[i] - g.pivot);
+      v_[i] = g.velocity + g.angular_velocity.cross(x_[i] - pivot);
+      max_disp2 = std::max(max_disp2, (x_[i] - x_build_[i]).squaredNorm());
+    }
+    g.pivot = pivot;
+  }
+  return max_disp2;
+}
+
 std::size_t System::add_mesh(MeshWall m) {
   const std::string field = fmt::format("meshes[{}]", meshes_.size());
   if (m.material >= table_.size())
@@ -318,10 +363,13 @@ void System::set_scaling(const ParticleScaling& s) {
 }
 
 double System::rayleigh_time() const {
-  double t = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < x_.size(); ++i)
-    t = std::min(t, dem::rayleigh_time(radius_[i], table_.material(material_[i])));
-  return t;
+  double t = std::numeric_limits<double>::infinity(), t_all = t;
+  for (std::size_t i = 0; i < x_.size(); ++i) {
+    const double ti = dem::rayleigh_time(radius_[i], table_.material(material_[i]));
+    t_all = std::min(t_all, ti);
+    if (group_of_[i] < 0) t = std::min(t, ti);
+  }
+  return std::isfinite(t) ? t : t_all;
 }
 
 void System::set_time_step(double dt) {
@@ -397,17 +445,27 @@ void System::rebuild_neighbours() {
     return std::clamp(static_cast<int>((p[a] - lo[a]) / cell[a]), 0, nc[a] - 1);
   };
   const std::size_t ncell = static_cast<std::size_t>(nc[0]) * nc[1] * nc[2];
-  std::vector<std::uint32_t> cell_start(ncell + 1, 0), cell_of(n), cell_list(n);
-  for (std::size_t i = 0; i < n; ++i) {
+  std::vector<std::uint32_t> cell_of(n);
+  for (std::size_t i = 0; i < n; ++i)
     cell_of[i] = static_cast<std::uint32_t>(
         cell_coord(x_[i], 0) + nc[0] * (cell_coord(x_[i], 1) + nc[1] * cell_coord(x_[i], 2)));
-    ++cell_start[cell_of[i] + 1];
-  }
-  std::partial_sum(cell_start.begin(), cell_start.end(), cell_start.begin());
-  {
-    std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) cell_list[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
-  }
+  // Two cell lists: every particle, and those in no kinematic group. A group member's row needs only
+  // partners outside groups, so a glued bed's rows scan the few moving bodies, not the bed.
+  struct CellList {
+    std::vector<std::uint32_t> start, list;
+  };
+  auto bin = [&](bool free_only) {
+    CellList c{std::vector<std::uint32_t>(ncell + 1, 0), {}};
+    for (std::size_t i = 0; i < n; ++i)
+      if (!free_only || group_of_[i] < 0) ++c.start[cell_of[i] + 1];
+    std::partial_sum(c.start.begin(), c.start.end(), c.start.begin());
+    c.list.resize(c.start.back());
+    std::vector<std::uint32_t> fill(c.start.begin(), c.start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i)
+      if (!free_only || group_of_[i] < 0) c.list[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+    return c;
+  };
+  const CellList all_cells = bin(false), free_cells = bin(true);
 
   // New list; history carried over by merging sorted rows of the old list.
   std::vector<std::uint32_t> row_start(n + 1, 0), pi, pj;
@@ -420,6 +478,7 @@ void System::rebuild_neighbours() {
   const std::size_t n_old = row_start_.empty() ? 0 : row_start_.size() - 1;
   for (std::size_t i = 0; i < n; ++i) {
     row.clear();
+    const CellList& cells = group_of_[i] >= 0 ? free_cells : all_cells;
     const int ci[3] = {cell_coord(x_[i], 0), cell_coord(x_[i], 1), cell_coord(x_[i], 2)};
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
@@ -441,8 +500,8 @@ void System::rebuild_neighbours() {
           const std::uint8_t code = static_cast<std::uint8_t>((s[0] + 1) + 3 * (s[1] + 1) + 9 * (s[2] + 1));
           const Vec3 shift = image_shift(code);
           const std::size_t cc = c[0] + nc[0] * (c[1] + static_cast<std::size_t>(nc[1]) * c[2]);
-          for (std::uint32_t q = cell_start[cc]; q < cell_start[cc + 1]; ++q) {
-            const std::uint32_t j = cell_list[q];
+          for (std::uint32_t q = cells.start[cc]; q < cells.start[cc + 1]; ++q) {
+            const std::uint32_t j = cells.list[q];
             if (j <= i) continue;
             if (body_of_[i] >= 0 && body_of_[i] == body_of_[j]) continue;
             const double rij = radius_[i] + radius_[j];
@@ -492,6 +551,18 @@ void System::rebuild_neighbours() {
     std::vector<std::uint32_t> fill(tr_start_.begin(), tr_start_.end() - 1);
     for (std::size_t p = 0; p < pair_j_.size(); ++p) tr_pair_[fill[pair_j_[p]]++] = static_cast<std::uint32_t>(p);
   }
+  moving_.clear();
+  force_rows_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto i32 = static_cast<std::uint32_t>(i);
+    if (!fixed_[i] || (group_of_[i] < 0 && v_[i].squaredNorm() > 0.0)) moving_.push_back(i32);
+    if (group_of_[i] < 0 || row_start_[i + 1] > row_start_[i] || tr_start_[i + 1] > tr_start_[i]) {
+      force_rows_.push_back(i32);
+    } else {
+      f_[i].setZero();
+      t_[i].setZero();
+    }
+  }
   x_build_ = x_;
   list_valid_ = true;
 }
@@ -521,9 +592,11 @@ void System::compute_forces() {
   // The passes are orphaned work-sharing loops: a small system calls them outside any parallel
   // region, because a one-thread OpenMP team still pays futex calls at every barrier (five per
   // step, 20 µs: 50× the force work of a single falling seed).
+  const std::size_t n_rows = force_rows_.size();
   auto passes = [&](double& worst, std::size_t& count) {
 #pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t r = 0; r < n_rows; ++r) {
+      const std::size_t i = force_rows_[r];
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
       const Vec3 xi = x_[i], vi = v_[i], wi = w_[i];
       const double ri = radius_[i];
@@ -567,6 +640,11 @@ void System::compute_forces() {
           pair_slot_[p] = PairSlot{-out.force, out.roll_torque_j - in.lever_j * nxf};
           ++count;
         }
+      }
+      if (group_of_[i] >= 0) {  // a glued bed does not touch the walls it is glued to
+        f_[i] = f;
+        t_[i] = t;
+        continue;
       }
       // A contact with a kinematic wall (plane or mesh) whose surface moves at v_wall at the contact.
       auto wall_input = [&](const Vec3& normal, double overlap, const Vec3& v_wall, double len) {
@@ -653,7 +731,8 @@ void System::compute_forces() {
       t_[i] = t;
     }
 #pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t r = 0; r < n_rows; ++r) {
+      const std::size_t i = force_rows_[r];
       Vec3 f = f_[i], t = t_[i];
       for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q) {
         const std::uint32_t p = tr_pair_[q];
@@ -668,7 +747,7 @@ void System::compute_forces() {
   };
   double worst = 0.0;
   std::size_t count = 0;
-  if (n >= parallel_threshold && nt > 1) {
+  if (n_rows >= parallel_threshold && nt > 1) {
 #pragma omp parallel num_threads(nt) reduction(max : worst) reduction(+ : count)
     passes(worst, count);
   } else {
@@ -707,10 +786,12 @@ void System::step() {
     place_members(b, body_omega(b, b.q));
   }
   // As in compute_forces: no OpenMP region at all for small systems (a one-thread team costs futex calls).
-  const bool parallel = n >= parallel_threshold && nt > 1;
+  const std::size_t n_moving = moving_.size();
+  const bool parallel = n_moving >= parallel_threshold && nt > 1;
   auto kick_drift = [&](double& max_disp2) {
 #pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t q = 0; q < n_moving; ++q) {
+      const std::size_t i = moving_[q];
       if (body_of_[i] < 0) {
         half_kick(i, half, g);
         x_[i] += dt * v_[i];
@@ -724,6 +805,7 @@ void System::step() {
   } else {
     kick_drift(max_disp2);
   }
+  max_disp2 = std::max(max_disp2, move_groups(dt));
   for (PlaneWall& w : walls_) {
     const double wn = w.angular_velocity.norm();
     if (wn > 0.0) {
@@ -751,7 +833,8 @@ void System::step() {
   bool bad = false;
   auto kick = [&](bool& bad) {
 #pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t q = 0; q < n_moving; ++q) {
+      const std::size_t i = moving_[q];
       if (body_of_[i] < 0) half_kick(i, half, g);
       bad = bad || !x_[i].allFinite() || !v_[i].allFinite() || !w_[i].allFinite();
     }
@@ -816,10 +899,18 @@ void System::check_no_overlaps() const {
       }
     return d;
   };
-  // Sweep along the first non-periodic axis (z preferred); all-periodic falls back to all pairs.
+  // Sweep along the non-periodic axis of largest extent (a flat bed swept along its thin axis would
+  // compare every pair); all-periodic falls back to all pairs.
   int axis = -1;
-  for (int a : {2, 1, 0})
-    if (!periodic_[a]) { axis = a; break; }
+  double extent = -1.0;
+  for (int a : {2, 1, 0}) {
+    if (periodic_[a] || n == 0) continue;
+    const auto [lo, hi] = std::minmax_element(x_.begin(), x_.end(), [&](const Vec3& p, const Vec3& q) { return p[a] < q[a]; });
+    if ((*hi)[a] - (*lo)[a] > extent) {
+      extent = (*hi)[a] - (*lo)[a];
+      axis = a;
+    }
+  }
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), 0);
   double rmax = 0.0;

@@ -73,14 +73,77 @@ Eigen::Quaterniond random_orientation(std::uint64_t seed, int k) {
   return Eigen::Quaterniond(c[0], c[1], c[2], c[3]).normalized();
 }
 
-// Hertz contact duration of body 0's smallest sphere landing on the plate at `speed` with the body's
-// whole mass [s] (the shortest contact the drop can make: t_c ∝ (m*²/(E*²R*v))^(1/5)).
+// Hertz contact duration of body 0's smallest sphere landing on a flat plate at `speed` with the body's
+// whole mass [s] (the shortest contact the drop can make: t_c ∝ (m*²/(E*²R*v))^(1/5); a bed sphere's
+// curvature lowers R* and so lengthens the contact).
 double impact_duration(const dem::System& s, double speed) {
   double r = INFINITY;
-  for (std::size_t i = 0; i < s.size(); ++i) r = std::min(r, s.radius(i));
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (!s.is_fixed(i)) r = std::min(r, s.radius(i));
   const dem::PairConstants& pc = s.table().pair(seed_material, powder_material);
   const double mass = s.body_count() > 0 ? s.body_mass(0) : s.mass(0);
   return dem::hertz_impact_duration(mass, speed, pc.e_star, r);
+}
+
+// Height of the plate's top above the plate plane [m]: the crests of a glued bed, or 0 for the wall.
+double plate_surface(const PowderPlate& p) { return p.bed ? p.bed_diameter : 0.0; }
+
+// Options of a seed-on-plate system. With a bed the Verlet skin is a whole radius: the list is then
+// rebuilt about every hundred steps of a rolling seed instead of every ten, and each rebuild bins
+// the whole bed while each step only touches the spheres near the seed. A seed tip landing on a
+// 0.1 mm bed sphere overlaps it by more than a tenth of that sphere's radius (which the wall does
+// not have); the glued sphere cannot be thrown, so the instability limit is raised to 0.3.
+dem::SystemOptions plate_options(const PowderPlate& p, dem::SystemOptions o = {}) {
+  if (p.bed) {
+    o.skin_fraction = 1.0;
+    o.max_overlap_fraction = std::max(o.max_overlap_fraction, 0.3);
+  }
+  return o;
+}
+
+// Glues a hexagonal monolayer of touching powder spheres of diameter d onto the plane through
+// `origin` with unit normal n (centres d/2 above it), rows along eu, covering u ∈ [u0, u1] and
+// v ∈ [v0, v1] of the in-plane axes eu, ev. The lattice has a sphere at the origin whatever the
+// extents, so widening the bed does not move the bumps under the seed. Returns the new indices.
+std::vector<std::size_t> glue_bed_patch(dem::System& s, const Vec3& origin, const Vec3& eu, const Vec3& ev,
+                                        const Vec3& n, double d, double u0, double u1, double v0, double v1) {
+  const double row = d * std::sqrt(3.0) / 2;
+  const long k0 = std::lround(std::ceil(v0 / row)), k1 = std::lround(std::floor(v1 / row));
+  const long q0 = std::lround(std::floor(u0 / d)) - 1, q1 = std::lround(std::ceil(u1 / d));
+  constexpr long max_spheres = 1000000;
+  const long count = (k1 - k0 + 1) * (q1 - q0 + 1);
+  if (count > max_spheres)
+    throw InputError("plate.bed_diameter", fmt::format("{} m glues about {} spheres on this plate; at most {} are "
+                                                       "allowed (raise the diameter or shrink the bed)",
+                                                       d, count, max_spheres));
+  std::vector<std::size_t> members;
+  for (long k = k0; k <= k1; ++k)
+    for (long q = q0; q <= q1; ++q) {
+      const double u = (static_cast<double>(q) + 0.5 * static_cast<double>(k & 1)) * d, v = static_cast<double>(k) * row;
+      if (u < u0 || u > u1) continue;
+      dem::SphereSpec b;
+      b.position = origin + u * eu + v * ev + 0.5 * d * n;
+      b.radius = 0.5 * d;
+      b.material = powder_material;
+      b.fixed = true;
+      members.push_back(s.add_sphere(b));
+    }
+  return members;
+}
+
+json plate_diagnostics(const PowderPlate& p, std::size_t bed_spheres) {
+  if (!p.bed) return "wall with the seed-powder interaction";
+  return json{{"model", "glued bed of powder spheres (hexagonal monolayer) on the powder wall"},
+              {"bed_diameter_m", p.bed_diameter},
+              {"bed_spheres", bed_spheres}};
+}
+
+constexpr double bed_diameter_min = 0.05e-3, bed_diameter_max = 5e-3;  // m
+constexpr double bed_margin_min = 1e-3, bed_margin_max = 0.2;            // m
+
+void validate(const PowderPlate& p, const std::string& test) {
+  core::require_in_range(test + ".bed_diameter", p.bed_diameter, bed_diameter_min, bed_diameter_max);
+  core::require_in_range(test + ".bed_margin", p.bed_margin, bed_margin_min, bed_margin_max);
 }
 
 struct RunClock {
@@ -118,6 +181,7 @@ ReboundTest::ReboundTest(ReboundConfig c) : config_(c) {
   core::require_in_range("rebound.orientations_paper", static_cast<long long>(c.orientations_paper), 1, 1000);
   core::require_in_range("rebound.sample_interval", c.sample_interval, 1e-6, 1e-2);
   core::require_in_range("rebound.impact_steps", c.impact_steps, 5, 1000);
+  validate(c.plate, "rebound");
 }
 
 std::vector<std::string> ReboundTest::factors() const { return seed_plate_factors(); }
@@ -128,7 +192,8 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
   const bool sphere = config_.body == ReboundBody::sphere;
   const int n = sphere ? 1 : o.profile == "quick" ? config_.orientations_quick : config_.orientations_paper;
   const double sphere_radius = std::cbrt(3 * seed_template().properties.volume / (4 * std::numbers::pi));
-  const double rest_z = sphere ? sphere_radius : flat_rest_height(), g = 9.81;
+  const double surface = plate_surface(config_.plate);
+  const double rest_z = surface + (sphere ? sphere_radius : flat_rest_height()), g = 9.81;
   const double fall_time = std::sqrt(2 * config_.drop_height / g);
   std::vector<double> heights;
   json runs = json::array();
@@ -138,22 +203,31 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
     // With the paper's moduli a tip sphere landing at √(2gH) overlaps the plate by about 10 % of its
     // radius (Hertz: δ = (15m*v²/(16E*√R))^(2/5)): physical for this soft seed, so the instability
     // limit is raised for this test rather than the impact softened.
-    dem::SystemOptions options;
+    dem::SystemOptions options = plate_options(config_.plate);
     options.max_overlap_fraction = 0.3;
     dem::System s = seed_plate_system(params, o, false, options);
     s.add_wall(dem::PlaneWall{Vec3::Zero(), Vec3::UnitZ(), powder_material});
+    std::size_t bed_spheres = 0;
+    if (config_.plate.bed) {
+      const double m = config_.plate.bed_margin;
+      const auto bed = glue_bed_patch(s, Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ(),
+                                      config_.plate.bed_diameter, -m, m, -m, m);
+      s.add_kinematic_group(bed);
+      bed_spheres = bed.size();
+    }
     dem::ClumpSpec c;
     c.orientation = random_orientation(o.seed, k);
     c.material = seed_material;
+    std::size_t body_index = 0;
     if (sphere) {
-      s.add_sphere(dem::SphereSpec{Vec3(0, 0, config_.drop_height + sphere_radius), Vec3::Zero(), Vec3::Zero(),
-                                   sphere_radius, seed_material});
+      body_index = s.add_sphere(dem::SphereSpec{Vec3(0, 0, surface + config_.drop_height + sphere_radius), Vec3::Zero(),
+                                                Vec3::Zero(), sphere_radius, seed_material});
     } else {
-      c.position = Vec3(0, 0, config_.drop_height - lowest_offset(c.orientation));
+      c.position = Vec3(0, 0, surface + config_.drop_height - lowest_offset(c.orientation));
       s.add_clump(seed_template(), c);
     }
-    auto height = [&] { return sphere ? s.position(0).z() : s.body_position(0).z(); };
-    auto velocity = [&] { return sphere ? s.velocity(0) : s.body_velocity(0); };
+    auto height = [&] { return sphere ? s.position(body_index).z() : s.body_position(0).z(); };
+    auto velocity = [&] { return sphere ? s.velocity(body_index) : s.body_velocity(0); };
     // Largest distance of a member surface from the seed's centre of mass [m].
     auto bounding_radius = [] {
       double r = 0;
@@ -180,7 +254,8 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
       // Fine steps while the body is within two sample intervals' travel of the plate. Contact is
       // checked at every step, not only at the samples: an impact is far shorter than a sample
       // interval, and a touch missed between samples would make the run wait for a later bounce.
-      const bool near = height() - reach < 2 * velocity().norm() * config_.sample_interval + 1e-3 || s.contact_count() > 0;
+      const bool near =
+          height() - surface - reach < 2 * velocity().norm() * config_.sample_interval + 1e-3 || s.contact_count() > 0;
       const double dt = near ? impact_dt : free_dt;
       if (s.time_step() != dt) s.set_time_step(dt);
       const long n_steps = std::max(1L, std::lround(config_.sample_interval / dt));
@@ -213,6 +288,7 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
                     {"apex_time_s", r.apex_time},
                     {"stopped", stop}});
     last = run_diagnostics(s, o, clock, steps);
+    last["plate"] = plate_diagnostics(config_.plate, bed_spheres);
   }
   double mean = 0;
   for (double h : heights) mean += h / n;
@@ -227,7 +303,6 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
   out.diagnostics["orientations"] = n;
   out.diagnostics["sd_m"] = n > 1 ? std::sqrt(ss / (n - 1)) : 0.0;
   out.diagnostics["runs"] = runs;
-  out.diagnostics["plate"] = "wall with the seed-powder interaction";
   out.diagnostics["body"] = sphere ? "sphere of the seed's volume" : "seed clump";
   return out;
 }
@@ -243,6 +318,7 @@ InclineTest::InclineTest(InclineConfig c) : config_(c) {
   core::require_in_range("incline.threshold", c.threshold, 1e-6, 1e-2);
   core::require_in_range("incline.settle_time", c.settle_time, 0, 10);
   core::require_in_range("incline.sample_interval", c.sample_interval, 1e-5, 0.1);
+  validate(c.plate, "incline");
 }
 
 std::vector<std::string> InclineTest::factors() const { return seed_plate_factors(); }
@@ -254,19 +330,27 @@ Responses InclineTest::evaluate(const core::ParameterSet& params, const std::vec
   const double start = quick ? config_.start_angle_quick : config_.start_angle_paper;
   const double rate = quick ? config_.tilt_rate_quick : config_.tilt_rate_paper;
   const Vec3 axis = -Vec3::UnitY();  // the plate turns about −y: its normal leans towards −x
-  dem::System s = seed_plate_system(params, o, true);
+  dem::System s = seed_plate_system(params, o, true, plate_options(config_.plate));
   const Eigen::Quaterniond tilt(Eigen::AngleAxisd(start, axis));
   s.add_wall(dem::PlaneWall{Vec3::Zero(), tilt * Vec3::UnitZ(), powder_material});
+  std::vector<std::size_t> bed;
+  if (config_.plate.bed) {
+    const double m = config_.plate.bed_margin;
+    bed = glue_bed_patch(s, Vec3::Zero(), tilt * Vec3::UnitX(), tilt * Vec3::UnitY(), tilt * Vec3::UnitZ(),
+                         config_.plate.bed_diameter, -m, m, -m, m);
+  }
+  const std::size_t bed_group = s.add_kinematic_group(bed);
   dem::ClumpSpec c;
   c.material = seed_material;
   c.orientation = tilt;  // lying flat, long axis down the slope
-  c.position = s.wall(0).normal * (flat_rest_height() + 1e-6);
+  c.position = s.wall(0).normal * (plate_surface(config_.plate) + flat_rest_height() + 1e-6);
   s.add_clump(seed_template(), c);
   s.set_time_step_fraction(lab_time_step_fraction);
   long steps = std::lround(config_.settle_time / s.time_step());
   s.run(steps);
   const Vec3 settled = s.body_position(0);
   s.set_wall_motion(0, Vec3::Zero(), rate * axis, Vec3::Zero());
+  s.set_group_motion(bed_group, Vec3::Zero(), rate * axis, Vec3::Zero());
   const double t0 = s.time();
   const long every = std::max(1L, std::lround(config_.sample_interval / s.time_step()));
   std::vector<double> t{t0}, angle{start};
@@ -302,7 +386,7 @@ Responses InclineTest::evaluate(const core::ParameterSet& params, const std::vec
   out.diagnostics["settle_drift_m"] = settle_drift;
   if (settle_drift > config_.threshold)
     out.diagnostics["warning"] = "the seed moved on the still plate at the start angle: the onset lies below it";
-  out.diagnostics["plate"] = "wall with the seed-powder interaction";
+  out.diagnostics["plate"] = plate_diagnostics(config_.plate, bed.size());
   return out;
 }
 
@@ -318,6 +402,9 @@ RollingTest::RollingTest(RollingConfig c) : config_(c) {
   core::require_in_range("rolling.releases_quick", static_cast<long long>(c.releases_quick), 1, 1000);
   core::require_in_range("rolling.releases_paper", static_cast<long long>(c.releases_paper), 1, 1000);
   core::require_in_range("rolling.yaw_spread", c.yaw_spread, 0, 45 * degree);
+  core::require_in_range("rolling.bed_length", c.bed_length, 1e-3, 1.0);
+  core::require_in_range("rolling.bed_half_width", c.bed_half_width, 1e-3, 0.5);
+  validate(c.plate, "rolling");
 }
 
 std::vector<std::string> RollingTest::factors() const { return seed_plate_factors(); }
@@ -339,19 +426,38 @@ Responses RollingTest::evaluate(const core::ParameterSet& params, const std::vec
   json runs = json::array();
   long steps = 0;
   json last;
+  const double slope_length = x0 / std::cos(alpha);
   for (int k = 0; k < n; ++k) {
-    dem::System s = seed_plate_system(params, o, true);
-    s.add_wall(dem::PlaneWall{Vec3::Zero(), incline_normal, powder_material});
-    s.add_wall(dem::PlaneWall{Vec3::Zero(), Vec3::UnitZ(), powder_material});
-    dem::ClumpSpec c;
-    c.material = seed_material;
     // Lying flat with its long axis across the slope, so that it can roll about it as the lab seed
     // does, turned about the plate normal by a seeded yaw: where the seed lands at the foot decides
     // how far it goes, so the test averages over releases as a lab repeats its throws.
     const double yaw = k == 0 ? 0.0 : config_.yaw_spread * std::clamp(standard_normal(o.seed * 7919ULL + k) / 2, -1.0, 1.0);
+    // The bed covers the slope from bed_margin above the release to the foot and bed_length of the
+    // plate, bed_half_width each side, widened by the drift of a seed rolling straight about its
+    // yawed long axis (on either side: the bounces at the foot can send it across).
+    const double v1 = (slope_length + config_.bed_length) * std::tan(std::abs(yaw)) + config_.bed_half_width, v0 = -v1;
+    dem::System s = seed_plate_system(params, o, true, plate_options(config_.plate));
+    s.add_wall(dem::PlaneWall{Vec3::Zero(), incline_normal, powder_material});
+    s.add_wall(dem::PlaneWall{Vec3::Zero(), Vec3::UnitZ(), powder_material});
+    std::size_t bed_spheres = 0;
+    if (config_.plate.bed) {
+      const double d = config_.plate.bed_diameter;
+      const Vec3 down_slope(std::cos(alpha), 0, -std::sin(alpha));
+      auto slope = glue_bed_patch(s, Vec3::Zero(), down_slope, Vec3::UnitY(), incline_normal, d,
+                                  -slope_length - config_.plate.bed_margin, 0, v0, v1);
+      const auto plate =
+          glue_bed_patch(s, Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ(), d, 0.5 * d, config_.bed_length, v0, v1);
+      slope.insert(slope.end(), plate.begin(), plate.end());
+      s.add_kinematic_group(slope);
+      bed_spheres = slope.size();
+    }
+    const double surface = plate_surface(config_.plate);
+    dem::ClumpSpec c;
+    c.material = seed_material;
     c.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(alpha, Vec3::UnitY())) *
                     Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Vec3::UnitZ())) * across;
-    c.position = Vec3(-x0, 0, x0 * std::tan(alpha)) + incline_normal * (-lowest_offset(Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Vec3::UnitZ())) * across) + 1e-6);
+    c.position = Vec3(-x0, 0, x0 * std::tan(alpha)) +
+                 incline_normal * (surface - lowest_offset(Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Vec3::UnitZ())) * across) + 1e-6);
     s.add_clump(seed_template(), c);
     s.set_time_step_fraction(lab_time_step_fraction);
     const long every = std::max(1L, std::lround(config_.sample_interval / s.time_step()));
@@ -382,7 +488,10 @@ Responses RollingTest::evaluate(const core::ParameterSet& params, const std::vec
     distances.push_back(d.rest_xy.x() > 0 ? d.distance : 0.0);
     runs.push_back({{"yaw_deg", yaw / degree}, {"rolling_distance_m", distances.back()}, {"came_to_rest", d.came_to_rest},
                     {"stopped", stop}, {"rest_xy_m", {d.rest_xy.x(), d.rest_xy.y()}}});
+    if (config_.plate.bed && (d.rest_xy.x() > config_.bed_length || d.rest_xy.y() < v0 || d.rest_xy.y() > v1))
+      runs.back()["warning"] = "the seed left the glued bed: raise rolling.bed_length or rolling.bed_half_width";
     last = run_diagnostics(s, o, clock, steps);
+    last["plate"] = plate_diagnostics(config_.plate, bed_spheres);
   }
   double mean = 0, ss = 0;
   for (double d : distances) mean += d / n;
@@ -396,15 +505,38 @@ Responses RollingTest::evaluate(const core::ParameterSet& params, const std::vec
   out.diagnostics["runs"] = runs;
   out.diagnostics["incline_angle_deg"] = alpha / degree;
   out.diagnostics["release_height_m"] = config_.release_height;
-  out.diagnostics["plate"] = "walls with the seed-powder interaction";
   return out;
 }
 
 // ---------------------------------------------------------------------------------------------- JSON
 
+namespace {
+// Takes the plate keys ("plate": "wall" | "bed", "bed_diameter", "bed_margin" [m]) out of a test's
+// object and returns the rest.
+json take_plate_keys(const json& j, const std::string& test, PowderPlate& p) {
+  if (!j.is_object()) return j;
+  json rest = j, plate_numbers = json::object();
+  if (j.contains("plate")) {
+    const json& m = j["plate"];
+    if (m == "wall") p.bed = false;
+    else if (m == "bed") p.bed = true;
+    else throw InputError(test + ".plate", "must be \"wall\" or \"bed\"");
+    rest.erase("plate");
+  }
+  for (const char* key : {"bed_diameter", "bed_margin"})
+    if (j.contains(key)) {
+      plate_numbers[key] = j[key];
+      rest.erase(key);
+    }
+  core::read_number_fields(plate_numbers, test, {{"bed_diameter", &p.bed_diameter, bed_diameter_min, bed_diameter_max, 1},
+                                                 {"bed_margin", &p.bed_margin, bed_margin_min, bed_margin_max, 1}});
+  return rest;
+}
+}  // namespace
+
 void from_json(const json& j, ReboundConfig& c) {
   double quick = c.orientations_quick, paper = c.orientations_paper;
-  json numbers = j;
+  json numbers = take_plate_keys(j, "rebound", c.plate);
   if (j.is_object() && j.contains("body")) {
     const json& b = j["body"];
     if (b == "seed") c.body = ReboundBody::seed;
@@ -422,7 +554,7 @@ void from_json(const json& j, ReboundConfig& c) {
 }
 
 void from_json(const json& j, InclineConfig& c) {
-  core::read_number_fields(j, "incline", {{"start_angle_quick_deg", &c.start_angle_quick, 0, 80, degree},
+  core::read_number_fields(take_plate_keys(j, "incline", c.plate), "incline", {{"start_angle_quick_deg", &c.start_angle_quick, 0, 80, degree},
                              {"start_angle_paper_deg", &c.start_angle_paper, 0, 80, degree},
                              {"tilt_rate_quick_deg_per_s", &c.tilt_rate_quick, 0.01, 90, degree},
                              {"tilt_rate_paper_deg_per_s", &c.tilt_rate_paper, 0.01, 90, degree},
@@ -434,7 +566,9 @@ void from_json(const json& j, InclineConfig& c) {
 
 void from_json(const json& j, RollingConfig& c) {
   double quick = c.releases_quick, paper = c.releases_paper;
-  core::read_number_fields(j, "rolling", {{"releases_quick", &quick, 1, 1000, 1},
+  core::read_number_fields(take_plate_keys(j, "rolling", c.plate), "rolling", {{"releases_quick", &quick, 1, 1000, 1},
+                             {"bed_length", &c.bed_length, 1e-3, 1.0, 1},
+                             {"bed_half_width", &c.bed_half_width, 1e-3, 0.5, 1},
                              {"releases_paper", &paper, 1, 1000, 1},
                              {"yaw_spread_deg", &c.yaw_spread, 0, 45, degree},
                              {"incline_angle_deg", &c.incline_angle, 5, 85, degree},

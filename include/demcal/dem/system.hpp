@@ -38,7 +38,8 @@ struct SphereSpec {
   Vec3 angular_velocity = Vec3::Zero();  // [rad/s]
   double radius = 0.0;                   // [m]
   std::size_t material = 0;
-  // Kinematic: moves with its given velocity, ignores forces (displacement control).
+  // Kinematic: moves with its given velocity (or its kinematic group's motion), ignores forces
+  // (displacement control; a glued particle bed, see add_kinematic_group).
   bool fixed = false;
   // Rotation locked (infinite inertia): models a body that cannot roll.
   bool rotation_locked = false;
@@ -111,10 +112,21 @@ public:
   Vec3 mesh_force(std::size_t k) const;
   // Changes the motion of wall k from now on (the tilting plate starts and stops this way).
   void set_wall_motion(std::size_t k, const Vec3& velocity, const Vec3& angular_velocity, const Vec3& pivot);
+  // Groups fixed spheres that move rigidly together (a bed of powder glued to a tilting plate).
+  // Returns the group index; every member must be a fixed sphere in no other group. Group members
+  // touch only particles outside every group (never each other, another group, or a wall or mesh)
+  // and do not enter the Rayleigh time: a bed has no dynamics of its own, and a large one then
+  // costs nothing per step away from the moving bodies.
+  std::size_t add_kinematic_group(const std::vector<std::size_t>& fixed_spheres);
+  // From now on group k turns about the axis through `pivot` at angular_velocity and translates at
+  // velocity (the pivot with it), exactly as a PlaneWall: each member's position is turned by
+  // |ω|Δt per step (not integrated from its velocity), its velocity is v + ω×(x − pivot) and its
+  // spin ω, which its contacts see.
+  void set_group_motion(std::size_t k, const Vec3& velocity, const Vec3& angular_velocity, const Vec3& pivot);
   // Periodic along axis (0 x, 1 y, 2 z) over [lo, hi); the period must hold ≥ 3 grid cells.
   void set_periodic(int axis, double lo, double hi);
 
-  // Smallest Rayleigh time over all particles [s].
+  // Smallest Rayleigh time over the particles in no kinematic group (all, if there are none) [s].
   double rayleigh_time() const;
   // Refuses Δt ≤ 0 or Δt above max_time_step_fraction × rayleigh_time().
   void set_time_step(double dt);
@@ -146,8 +158,14 @@ public:
   // Contact force / torque on particle i from the last force evaluation [N], [N·m].
   const Vec3& force(std::size_t i) const { return f_[i]; }
   const Vec3& torque(std::size_t i) const { return t_[i]; }
-  void set_velocity(std::size_t i, const Vec3& v) { v_[i] = v; }
+  // A fixed sphere's velocity decides whether it is integrated at all, so changing one rebuilds the
+  // step's lists.
+  void set_velocity(std::size_t i, const Vec3& v) {
+    v_[i] = v;
+    if (fixed_[i]) list_valid_ = false;
+  }
   void set_angular_velocity(std::size_t i, const Vec3& w) { w_[i] = w; }
+  bool is_fixed(std::size_t i) const { return fixed_[i] != 0; }
   const PlaneWall& wall(std::size_t k) const { return walls_[k]; }
   std::size_t wall_count() const { return walls_.size(); }
   // Force exerted by the particles on wall k [N].
@@ -218,6 +236,13 @@ private:
   Vec3 sphere_drag(std::size_t i) const;  // air drag on free sphere i [N]; zero without air
   // v += Δt/2·(F/m + g), ω += Δt/2·T/I for free sphere i (both half-kicks of velocity Verlet).
   void half_kick(std::size_t i, double half, const Vec3& g);
+  struct KinematicGroup {
+    std::vector<std::uint32_t> members;
+    Vec3 velocity = Vec3::Zero(), angular_velocity = Vec3::Zero(), pivot = Vec3::Zero();
+  };
+  // Moves group members rigidly by one step; returns the largest squared displacement since the last
+  // neighbour build.
+  double move_groups(double dt);
   template <class Wall>
   void set_motion(Wall& w, const std::string& field, const Vec3& velocity, const Vec3& angular_velocity, const Vec3& pivot);
   // Overlap of particle i with wall k (−∞ if outside a disc wall's radius).
@@ -236,6 +261,14 @@ private:
   std::vector<Vec3> x_, v_, w_, f_, t_, x_build_, external_f_;
   std::vector<double> radius_, mass_, inv_mass_, inv_inertia_;
   std::vector<std::uint32_t> material_;
+  std::vector<char> fixed_;
+  std::vector<KinematicGroup> groups_;
+  std::vector<std::int32_t> group_of_;  // −1: in no group
+  // Built with the neighbour list, so that a large glued bed costs nothing per step where no moving
+  // body is near it: moving_ are the particles integrated by velocity (free spheres, clump members,
+  // fixed spheres with a velocity and no group); force_rows_ those whose force passes do work (every
+  // particle outside groups, and group members with a pair). The rest keep F = T = 0.
+  std::vector<std::uint32_t> moving_, force_rows_;
 
   // Clumps: member offsets in the body frame; body_of_ is −1 for free spheres.
   std::vector<Body> bodies_;

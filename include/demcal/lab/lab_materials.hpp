@@ -10,6 +10,10 @@
 
 namespace demcal::lab {
 
+// The coating powder's particle diameter (the paper's Table 1, sieving) [m], and the coarse-graining
+// factor of its DEM parcels (section 2.2: "scaled six times").
+inline constexpr double powder_particle_diameter = 0.212e-3;
+inline constexpr double paper_scaling_factor = 6;
 // The Rayleigh-step fraction every virtual test integrates at (the paper's EDEM runs use 20 %).
 inline constexpr double lab_time_step_fraction = 0.2;
 // Shear modulus ceiling of the "quick" profile [Pa]. Lowering G lengthens the contact and so the

@@ -12,6 +12,7 @@
 
 #include "demcal/dem/drag.hpp"
 #include "demcal/lab/coating_pot.hpp"
+#include "demcal/lab/lab_materials.hpp"
 #include "demcal/lab/virtual_test.hpp"
 
 namespace demcal::lab {
@@ -31,7 +32,7 @@ struct MixingConfig {
   dem::ShapeCorrection seed_shape = dem::ShapeCorrection::haider_levenspiel;  // ψ of Table 1's ellipsoid
   double gas_density = dem::air_density_20c;      // [kg/m³]
   double gas_viscosity = dem::air_viscosity_20c;  // [Pa·s]
-  double powder_diameter = 0.212e-3;  // real particle [m]; the parcel is coarse_grain × this
+  double powder_diameter = powder_particle_diameter;  // real particle [m]; the parcel is coarse_grain × this
   double coarse_grain = 0;            // 0: the parameter set's scaling_factor
   // Overlap limit of the instability check: parcels blown into the screen at the jet's speed and seeds
   // thrown at 8 m/s overlap more than a settled bed; Hertz stays valid well beyond 10 % of R.

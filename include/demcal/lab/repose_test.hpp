@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "demcal/lab/lab_materials.hpp"
 #include "demcal/lab/repose_angle.hpp"
 #include "demcal/lab/repose_geometry.hpp"
 #include "demcal/lab/virtual_test.hpp"
@@ -34,8 +35,8 @@ struct ReposeTestConfig {
   // Funnel, nozzle and plate. The funnel cone itself is not simulated (see README): only the outlet
   // diameter and height and the plate diameter are used.
   ReposeGeometry geometry;
-  double particle_diameter = 0.212e-3;  // physical powder diameter, m (paper Table 1)
-  double scaling_factor = 6;            // coarse-graining factor h: simulated diameter h·d (paper: 6)
+  double particle_diameter = powder_particle_diameter;  // physical powder diameter, m
+  double scaling_factor = paper_scaling_factor;         // coarse-graining factor h: simulated diameter h·d
   double radius_spread = 0.05;          // radii uniform in r·(1 ± spread), [0, 0.5); breaks lattice packing
   ReposePourSettings quick{1.2e-3, 2.4e-3, 3.0};
   ReposePourSettings paper{5e-3, 2e-3, 5.0};

@@ -7,16 +7,26 @@
 #include <string>
 #include <vector>
 
+#include "demcal/lab/lab_materials.hpp"
 #include "demcal/lab/virtual_test.hpp"
 
 namespace demcal::lab {
 
 inline constexpr double degree = std::numbers::pi / 180;  // rad
 
-// The powder plate is a wall of material "powder" carrying the seed–powder interaction: the paper's
-// plate is a steel plate coated with the powder, and with a wall the seed meets a surface of powder
-// properties without the cost of a glued particle bed (a bed would add particle-scale roughness; it
-// is not offered yet, see the README).
+// The powder plate, two ways. The default is a wall of material "powder" carrying the seed–powder
+// interaction: the lab plate is a steel plate under a thin coat of fine powder, and a wall gives the
+// seed that contact and nothing else (no roughness scale the lab plate does not have, no cost).
+// The bed glues a hexagonal monolayer of touching powder spheres onto that wall (a kinematic group
+// that tilts with it; the seed meets only the spheres), by default of the real powder's 0.212 mm:
+// the coat the lab plate carries. Spheres of the paper's DEM parcels (6 × 0.212 mm) are as large as
+// the seed (2.0 × 1.5 × 1.1 mm): the seed then rocks over bumps and the sliding angle no longer
+// follows μ_s (README). Responses are measured from the bed's top (the spheres' crests).
+struct PowderPlate {
+  bool bed = false;
+  double bed_diameter = powder_particle_diameter;  // m
+  double bed_margin = 5e-3;  // m the bed extends each way beyond the seed's start
+};
 
 // What is dropped in the rebound test: the seed clump, or a sphere of the seed's volume and density
 // (no orientation to average, so one run; for fast studies and the closing-the-loop examples).
@@ -29,6 +39,7 @@ struct ReboundConfig {
   int orientations_quick = 4, orientations_paper = 10;  // random initial orientations averaged
   double sample_interval = 2e-4;                        // s
   double impact_steps = 200;  // steps per Hertz contact at the landing speed (near the plate only)
+  PowderPlate plate;
 };
 
 struct InclineConfig {
@@ -40,6 +51,7 @@ struct InclineConfig {
   double threshold = 0.5e-3;   // m of displacement relative to the plate that counts as sliding
   double settle_time = 0.2;    // s on the still plate before tilting
   double sample_interval = 2e-3;
+  PowderPlate plate;
 };
 
 struct RollingConfig {
@@ -51,6 +63,9 @@ struct RollingConfig {
   double sample_interval = 1e-3;  // s
   int releases_quick = 4, releases_paper = 8;  // releases averaged (the first straight, the others yawed)
   double yaw_spread = 10 * degree;             // rad: yaw about the plate normal ~ N(0, spread/2), clipped at ±spread
+  double bed_length = 0.150;      // m of bed on the horizontal plate beyond the foot (plate "bed" only)
+  double bed_half_width = 0.015;  // m of bed each side of the seed's path (plate "bed" only)
+  PowderPlate plate;
 };
 
 class ReboundTest : public VirtualTest {
@@ -99,7 +114,8 @@ private:
 };
 
 // Strict JSON forms (unknown keys and out-of-range values are InputErrors naming the key); angles in
-// the JSON are in degrees ("start_angle_quick_deg", ...), lengths in m; rebound "body": "seed" | "sphere".
+// the JSON are in degrees ("start_angle_quick_deg", ...), lengths in m; rebound "body": "seed" | "sphere";
+// every test "plate": "wall" | "bed" with "bed_diameter" and "bed_margin" (m).
 void from_json(const nlohmann::json& j, ReboundConfig& c);
 void from_json(const nlohmann::json& j, InclineConfig& c);
 void from_json(const nlohmann::json& j, RollingConfig& c);

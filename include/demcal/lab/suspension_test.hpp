@@ -13,6 +13,7 @@
 
 #include "demcal/dem/clump.hpp"
 #include "demcal/dem/drag.hpp"
+#include "demcal/lab/lab_materials.hpp"
 #include "demcal/lab/virtual_test.hpp"
 
 namespace demcal::lab {
@@ -22,7 +23,7 @@ struct SuspensionConfig {
   dem::ShapeCorrection seed_shape = dem::ShapeCorrection::haider_levenspiel;
   double seed_length = dem::red_clover_seed_length, seed_width = dem::red_clover_seed_width,
          seed_height = dem::red_clover_seed_height;  // L × W × H [m], Table 1
-  double powder_diameter = 0.212e-3;  // the real particle [m], Table 1
+  double powder_diameter = powder_particle_diameter;  // the real particle [m], Table 1
   double coarse_grain = 0;            // h of the powder parcel; 0: the parameter set's scaling_factor
   double gas_density = dem::air_density_20c;      // [kg/m³]
   double gas_viscosity = dem::air_viscosity_20c;  // [Pa·s]
