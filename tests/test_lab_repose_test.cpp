@@ -132,14 +132,17 @@ TEST_CASE("repose test: the angle rises with powder-powder rolling friction") {
 
 TEST_CASE("repose test: the angle rises with JKR surface energy") {
   // γ = 0.3 J/m² (Table 5's high level) builds a cohesive tower with overhangs on this small plate that
-  // the silhouette fit cannot read; 0.1 J/m² (its low level) already shows the trend.
+  // the silhouette fit cannot read; 0.1 J/m² (its low level) already shows the trend. It is shown at
+  // μr 0.05: at μr 0.35 rolling resistance already holds the slope and γ = 0.1 adds only about 1.5°
+  // (40.0° → 41.5° over these five seeds), less than one heap's noise, so that contrast passed or
+  // failed with the compiler's choice of fused multiply-adds. At μr 0.05 it is 22° → 50°.
   // A 400-particle heap is one realization of a chaotic pour (a last-bit change in the arithmetic
   // gives another heap, with a sector spread of up to 8°), so the trend is a significant rise of the
   // mean over five pour seeds (one-sided Welch t test at 5 %), not a margin on one heap.
   std::vector<double> none, sticky;
   for (std::uint64_t seed : {1, 2, 3, 4, 5}) {
-    const Responses n = seed == 1 ? reference_run() : run_tiny(0.35, 0.0, seed);
-    const Responses s = run_tiny(0.35, 0.1, seed);
+    const Responses n = run_tiny(0.05, 0.0, seed);
+    const Responses s = run_tiny(0.05, 0.1, seed);
     MESSAGE("seed ", seed, ": gamma = 0: ", summary(n));
     MESSAGE("seed ", seed, ": gamma = 0.1 J/m^2: ", summary(s));
     CHECK(s.diagnostics["powder_powder_normal_model"] == "jkr");
@@ -159,6 +162,35 @@ TEST_CASE("repose test: the angle rises with JKR surface energy") {
   const double df = se2 * se2 / ((v0 / 5) * (v0 / 5) / 4 + (v1 / 5) * (v1 / 5) / 4);
   MESSAGE("mean angle ", m0, " deg -> ", m1, " deg; Welch t = ", t, " on ", df, " df");
   CHECK(t > demcal::stats::t_quantile(0.95, df));
+}
+
+TEST_CASE("repose test: with the funnel simulated, free-flowing powder runs through it and a cohesive one arches") {
+  ReposeTestConfig c = tiny_config();
+  c.simulate_funnel = true;
+  c.geometry.funnel_top_diameter = 0.030;
+  c.geometry.funnel_height = 0.012;
+  c.quick.time_limit = 2.0;
+  RunOptions o;
+  const Responses r = ReposeTest(c).run(test_parameters(0.35, 0.0), o);
+  MESSAGE("funnel, free-flowing: ", summary(r), "; in the funnel ", r.diagnostics["powder_mass_in_funnel"].get<double>() * 1e3,
+          " g of ", r.diagnostics["powder_mass_inserted"].get<double>() * 1e3, " g");
+  CHECK(r.diagnostics["funnel"] == "simulated (steel cone)");
+  CHECK(!r.diagnostics.contains("warning"));
+  CHECK(r.diagnostics["powder_mass_in_funnel"].get<double>() < 0.05 * r.diagnostics["powder_mass_inserted"].get<double>());
+  CHECK(r.diagnostics["particles_on_plate"].get<int>() > 300);
+  CHECK(r.value("repose_angle") > 20 * deg);
+  // An outlet of 2.5 particle diameters with strong cohesion: the powder bridges over it.
+  c.geometry.funnel_outlet_diameter = 2.5 * 2 * c.simulated_radius();
+  c.quick.time_limit = 0.6;
+  try {
+    const Responses jammed = ReposeTest(c).run(test_parameters(0.35, 0.3), o);
+    MESSAGE("funnel, cohesive: ", summary(jammed));
+    CHECK(jammed.diagnostics.contains("warning"));
+  } catch (const demcal::core::InputError& e) {  // nothing, or too little, reached the plate to measure
+    MESSAGE("funnel, cohesive: ", std::string(e.what()));
+    CHECK(std::string(e.what()).find("left in the funnel") != std::string::npos);
+    CHECK(std::string(e.what()).find(" 0 g left") == std::string::npos);
+  }
 }
 
 TEST_CASE("repose test: the same seed gives the same heap, another seed another") {

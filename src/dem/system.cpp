@@ -450,22 +450,26 @@ void System::rebuild_neighbours() {
     cell_of[i] = static_cast<std::uint32_t>(
         cell_coord(x_[i], 0) + nc[0] * (cell_coord(x_[i], 1) + nc[1] * cell_coord(x_[i], 2)));
   // Two cell lists: every particle, and those in no kinematic group. A group member's row needs only
-  // partners outside groups, so a glued bed's rows scan the few moving bodies, not the bed.
-  struct CellList {
-    std::vector<std::uint32_t> start, list;
-  };
-  auto bin = [&](bool free_only) {
-    CellList c{std::vector<std::uint32_t>(ncell + 1, 0), {}};
+  // partners outside groups, so a glued bed's rows scan the few moving bodies, not the bed. The
+  // arrays are kept between rebuilds: an apparatus-sized grid has 10⁵–10⁶ cells, and allocating
+  // them anew at every rebuild (every ~15 steps of a pour) cost most of the step in page faults.
+  auto bin = [&](CellList& c, bool free_only) {
+    c.start.assign(ncell + 1, 0);
     for (std::size_t i = 0; i < n; ++i)
       if (!free_only || group_of_[i] < 0) ++c.start[cell_of[i] + 1];
     std::partial_sum(c.start.begin(), c.start.end(), c.start.begin());
     c.list.resize(c.start.back());
-    std::vector<std::uint32_t> fill(c.start.begin(), c.start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i)
-      if (!free_only || group_of_[i] < 0) c.list[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
-    return c;
+    // Fill each cell from its end: start[cell + 1] counts down to start[cell], so no copy is needed.
+    for (std::size_t i = n; i-- > 0;)
+      if (!free_only || group_of_[i] < 0) c.list[--c.start[cell_of[i] + 1]] = static_cast<std::uint32_t>(i);
+    // Now start[cell + 1] holds the cell's own first index; shift back so start[cell] does.
+    std::copy(c.start.begin() + 1, c.start.end(), c.start.begin());
+    c.start[ncell] = static_cast<std::uint32_t>(c.list.size());
   };
-  const CellList all_cells = bin(false), free_cells = bin(true);
+  bin(all_cells_, false);
+  if (!groups_.empty()) bin(free_cells_, true);
+  const CellList& all_cells = all_cells_;
+  const CellList& free_cells = groups_.empty() ? all_cells_ : free_cells_;
 
   // New list; history carried over by merging sorted rows of the old list.
   std::vector<std::uint32_t> row_start(n + 1, 0), pi, pj;

@@ -40,8 +40,6 @@ void require_positive(const std::string& field, double v) {
   if (!std::isfinite(v) || v <= 0) throw InputError(field, fmt::format("value {} must be finite and > 0", v));
 }
 
-double simulated_radius(const ReposeTestConfig& c) { return 0.5 * c.scaling_factor * c.particle_diameter; }
-
 void validate_pour(const ReposePourSettings& p, const std::string& f) {
   require_positive(f + ".powder_mass", p.powder_mass);
   require_positive(f + ".mass_rate", p.mass_rate);
@@ -69,7 +67,7 @@ void ReposeTestConfig::validate() const {
     throw InputError("repose.radius_spread", fmt::format("value {} must be in [0, 0.5)", radius_spread));
   validate_pour(quick, "repose.quick");
   validate_pour(paper, "repose.paper");
-  const double r_max = simulated_radius(*this) * (1 + radius_spread);
+  const double r_max = simulated_radius() * (1 + radius_spread);
   // The release box is inscribed in the outlet circle and holds whole spheres.
   const double half_side = 0.5 * g.funnel_outlet_diameter / std::numbers::sqrt2 - r_max;
   if (half_side <= 0)
@@ -153,7 +151,7 @@ Responses ReposeTest::evaluate(const core::ParameterSet& params, const std::vect
   dem::System sys(table, so);
   sys.set_scaling(scaling);
 
-  const double r = simulated_radius(c);
+  const double r = c.simulated_radius();
   const double r_min = r * (1 - c.radius_spread), r_max = r * (1 + c.radius_spread);
   // The system has no particles yet, so the step comes from the smallest particle the factory can make.
   const double t_rayleigh = dem::rayleigh_time(r_min, powder);
@@ -174,12 +172,34 @@ Responses ReposeTest::evaluate(const core::ParameterSet& params, const std::vect
   floor.radius = 0;
   sys.add_wall(floor);
 
-  // The stream leaving the funnel: a box inscribed in the outlet circle, just above the outlet.
+  // Without the funnel, the stream leaving it: a box inscribed in the outlet circle, just above the
+  // outlet. With it, the powder is generated in a box inscribed in the cone just below its rim and
+  // flows through the cone (steel, a frustum mesh) and out of the outlet.
   dem::FactoryConfig fc;
-  const double half_side = 0.5 * c.geometry.funnel_outlet_diameter / std::numbers::sqrt2 - r_max;
-  const double z0 = c.geometry.nozzle_height + r_max;
+  const double box_height = c.release_height_diameters * 2 * r;
+  const double funnel_top = c.geometry.nozzle_height + c.geometry.funnel_height;
+  const double z0 = c.simulate_funnel ? funnel_top - box_height - r_max : c.geometry.nozzle_height + r_max;
+  // Cone radius at the box's bottom (the outlet radius without the funnel).
+  const double box_radius = c.simulate_funnel
+                                ? 0.5 * c.geometry.funnel_outlet_diameter +
+                                      0.5 * (c.geometry.funnel_top_diameter - c.geometry.funnel_outlet_diameter) *
+                                          (z0 - c.geometry.nozzle_height) / c.geometry.funnel_height
+                                : 0.5 * c.geometry.funnel_outlet_diameter;
+  const double half_side = box_radius / std::numbers::sqrt2 - r_max;
   fc.region_lo = dem::Vec3(-half_side, -half_side, z0);
-  fc.region_hi = dem::Vec3(half_side, half_side, z0 + c.release_height_diameters * 2 * r);
+  fc.region_hi = dem::Vec3(half_side, half_side, z0 + box_height);
+  // Facets about as tall as they are wide at the rim, so that the mesh's search grid hands each
+  // particle a few triangles rather than the whole cone's length.
+  if (c.simulate_funnel)
+    sys.add_mesh(dem::MeshWall{dem::frustum_mesh(0.5 * c.geometry.funnel_outlet_diameter, 0.5 * c.geometry.funnel_top_diameter,
+                                                 c.geometry.nozzle_height, funnel_top, 64, 16),
+                               steel_id});
+  // What belongs to the heap: on or above the plate, within its radius, and below the outlet (not
+  // still in the funnel).
+  const double heap_ceiling = c.simulate_funnel ? c.geometry.nozzle_height : std::numeric_limits<double>::infinity();
+  auto on_heap = [&](const dem::Vec3& x) {
+    return x.z() >= 0 && x.z() < heap_ceiling && std::hypot(x.x(), x.y()) <= plate_radius;
+  };
   fc.radius_min = r_min;
   fc.radius_max = r_max;
   fc.material = powder_id;
@@ -199,8 +219,7 @@ Responses ReposeTest::evaluate(const core::ParameterSet& params, const std::vect
     double e = 0, e_rot = 0;
     count = 0;
     for (std::size_t i = 0; i < sys.size(); ++i) {
-      const dem::Vec3& x = sys.position(i);
-      if (x.z() < 0 || std::hypot(x.x(), x.y()) > plate_radius) continue;
+      if (!on_heap(sys.position(i))) continue;
       const double m = sys.mass(i), ri = sys.radius(i);
       e += 0.5 * m * sys.velocity(i).squaredNorm();
       e_rot += 0.5 * 0.4 * m * ri * ri * sys.angular_velocity(i).squaredNorm();
@@ -242,11 +261,17 @@ Responses ReposeTest::evaluate(const core::ParameterSet& params, const std::vect
     }
   }
 
-  Eigen::MatrixX3d positions(static_cast<Eigen::Index>(sys.size()), 3);
-  Eigen::VectorXd radii(static_cast<Eigen::Index>(sys.size()));
+  std::vector<std::size_t> heap;
+  double funnel_mass = 0;  // still in the funnel (or above the outlet) at the end
   for (std::size_t i = 0; i < sys.size(); ++i) {
-    positions.row(static_cast<Eigen::Index>(i)) = sys.position(i).transpose();
-    radii[static_cast<Eigen::Index>(i)] = sys.radius(i);
+    if (on_heap(sys.position(i))) heap.push_back(i);
+    if (sys.position(i).z() >= heap_ceiling) funnel_mass += sys.mass(i);
+  }
+  Eigen::MatrixX3d positions(static_cast<Eigen::Index>(heap.size()), 3);
+  Eigen::VectorXd radii(static_cast<Eigen::Index>(heap.size()));
+  for (std::size_t k = 0; k < heap.size(); ++k) {
+    positions.row(static_cast<Eigen::Index>(k)) = sys.position(heap[k]).transpose();
+    radii[static_cast<Eigen::Index>(k)] = sys.radius(heap[k]);
   }
   ReposeOptions mo = c.measurement;
   mo.centre = Eigen::Vector2d::Zero();
@@ -258,15 +283,11 @@ Responses ReposeTest::evaluate(const core::ParameterSet& params, const std::vect
   } catch (const InputError& e) {
     // Say what the run produced, so a heap too small (or a tower) can be told from a bad option.
     double top = 0;
-    std::size_t on = 0;
-    for (Eigen::Index i = 0; i < positions.rows(); ++i)
-      if (positions(i, 2) >= 0 && std::hypot(positions(i, 0), positions(i, 1)) <= plate_radius) {
-        ++on;
-        top = std::max(top, positions(i, 2) + radii[i]);
-      }
+    for (Eigen::Index i = 0; i < positions.rows(); ++i) top = std::max(top, positions(i, 2) + radii[i]);
     throw InputError("repose.measurement",
-                     fmt::format("the heap could not be measured ({} particles on the plate, top {:.4g} m above it, {}): {}",
-                                 on, top, stop_reason, e.what()));
+                     fmt::format("the heap could not be measured ({} particles on the plate, top {:.4g} m above it, "
+                                 "{:.3g} g left in the funnel, {}): {}",
+                                 positions.rows(), top, funnel_mass * 1e3, stop_reason, e.what()));
   }
 
   std::string png = c.png_path;
@@ -275,17 +296,7 @@ Responses ReposeTest::evaluate(const core::ParameterSet& params, const std::vect
     png = (std::filesystem::path(options.vtk_dir) / "repose_side_view.png").string();
   }
   if (!png.empty()) {
-    // Only the particles on the plate, as a photo of the heap would show them.
-    std::vector<Eigen::Index> keep;
-    for (Eigen::Index i = 0; i < positions.rows(); ++i)
-      if (positions(i, 2) >= 0 && std::hypot(positions(i, 0), positions(i, 1)) <= plate_radius) keep.push_back(i);
-    Eigen::MatrixX3d kp(static_cast<Eigen::Index>(keep.size()), 3);
-    Eigen::VectorXd kr(static_cast<Eigen::Index>(keep.size()));
-    for (std::size_t k = 0; k < keep.size(); ++k) {
-      kp.row(static_cast<Eigen::Index>(k)) = positions.row(keep[k]);
-      kr[static_cast<Eigen::Index>(k)] = radii[keep[k]];
-    }
-    write_png(render_heap_side_view(kp, kr, m).image, png);
+    write_png(render_heap_side_view(positions, radii, m).image, png);  // the heap only, as a photo shows it
   }
 
   Responses out;
@@ -324,7 +335,15 @@ Responses ReposeTest::evaluate(const core::ParameterSet& params, const std::vect
       {"base_radius", m.base_radius},
       {"footprint_radius", m.footprint_radius},
       {"neighbour_rebuilds", sys.neighbour_rebuilds()},
+      {"funnel", c.simulate_funnel ? "simulated (steel cone)" : "not simulated: released at the outlet"},
   };
+  if (c.simulate_funnel) {
+    out.diagnostics["powder_mass_in_funnel"] = funnel_mass;
+    if (funnel_mass > 0.05 * factory.inserted_mass())
+      out.diagnostics["warning"] = fmt::format("{:.0f} % of the powder is still in the funnel (arching or a slow "
+                                               "outflow): the heap is smaller than the pour",
+                                               100 * funnel_mass / factory.inserted_mass());
+  }
   if (!png.empty()) out.diagnostics["png"] = png;
   return out;
 }
@@ -384,6 +403,7 @@ void from_json(const json& j, ReposeTestConfig& c) {
     else if (key == "catch_floor_depth") r.catch_floor_depth = get_as<double>(v, f);
     else if (key == "rest_kinetic_energy") r.rest_kinetic_energy = get_as<double>(v, f);
     else if (key == "check_interval") r.check_interval = get_as<double>(v, f);
+    else if (key == "simulate_funnel") r.simulate_funnel = get_as<bool>(v, f);
     else if (key == "measurement") measurement_from_json(v, r.measurement, f);
     else if (key == "png_path") r.png_path = get_as<std::string>(v, f);
     else if (key == "progress") r.progress = get_as<bool>(v, f);
@@ -391,7 +411,7 @@ void from_json(const json& j, ReposeTestConfig& c) {
     else
       throw InputError(f, "unknown key; allowed keys: geometry, particle_diameter, scaling_factor, radius_spread, "
                           "quick, paper, release_height_diameters, release_speed, catch_floor_depth, "
-                          "rest_kinetic_energy, check_interval, measurement, png_path, progress, threads");
+                          "rest_kinetic_energy, check_interval, simulate_funnel, measurement, png_path, progress, threads");
   }
   r.validate();
   c = std::move(r);
@@ -412,6 +432,7 @@ void to_json(json& j, const ReposeTestConfig& c) {
            {"catch_floor_depth", c.catch_floor_depth},
            {"rest_kinetic_energy", c.rest_kinetic_energy},
            {"check_interval", c.check_interval},
+           {"simulate_funnel", c.simulate_funnel},
            {"measurement",
             {{"sectors", c.measurement.sectors},
              {"fit_low", c.measurement.fit_low},

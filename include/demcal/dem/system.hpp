@@ -269,6 +269,10 @@ private:
   // fixed spheres with a velocity and no group); force_rows_ those whose force passes do work (every
   // particle outside groups, and group members with a pair). The rest keep F = T = 0.
   std::vector<std::uint32_t> moving_, force_rows_;
+  struct CellList {  // particles by grid cell: cell c holds list[start[c] .. start[c + 1])
+    std::vector<std::uint32_t> start, list;
+  };
+  CellList all_cells_, free_cells_;  // scratch of rebuild_neighbours, kept for its capacity
 
   // Clumps: member offsets in the body frame; body_of_ is −1 for free spheres.
   std::vector<Body> bodies_;

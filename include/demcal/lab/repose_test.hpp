@@ -32,9 +32,12 @@ struct ReposePourSettings {
 };
 
 struct ReposeTestConfig {
-  // Funnel, nozzle and plate. The funnel cone itself is not simulated (see README): only the outlet
-  // diameter and height and the plate diameter are used.
+  // Funnel, nozzle and plate. By default the funnel cone is not simulated (see README): only the
+  // outlet diameter and height and the plate diameter are used.
   ReposeGeometry geometry;
+  // Simulate the funnel: the powder is generated under its rim and flows through the steel cone, so
+  // the outflow rate, wall friction and any arching are the model's (the rate then only feeds it).
+  bool simulate_funnel = false;
   double particle_diameter = powder_particle_diameter;  // physical powder diameter, m
   double scaling_factor = paper_scaling_factor;         // coarse-graining factor h: simulated diameter h·d
   double radius_spread = 0.05;          // radii uniform in r·(1 ± spread), [0, 0.5); breaks lattice packing
@@ -56,6 +59,7 @@ struct ReposeTestConfig {
   int threads = 0;        // OpenMP threads of the DEM kernel, 0 = OpenMP default (results do not depend on it)
 
   const ReposePourSettings& pour(const std::string& profile) const { return profile == "paper" ? paper : quick; }
+  double simulated_radius() const { return 0.5 * scaling_factor * particle_diameter; }  // h·d/2 [m]
   // InputError naming the field ("repose.quick.powder_mass", "repose.release_speed", ...).
   void validate() const;
 };
@@ -91,7 +95,7 @@ private:
 // Keys (SI units): geometry (a path to a repose-geometry file, or the file's object inline),
 // particle_diameter, scaling_factor, radius_spread, quick and paper ({powder_mass, mass_rate,
 // time_limit}, each key optional), release_height_diameters, release_speed, catch_floor_depth,
-// rest_kinetic_energy, check_interval, measurement ({sectors, fit_low, fit_high, surface_profile
+// rest_kinetic_energy, check_interval, simulate_funnel, measurement ({sectors, fit_low, fit_high, surface_profile
 // "highest_per_radial_bin" | "outermost_per_height_band", bin_width}), png_path, progress, threads.
 // Missing keys keep their defaults except geometry, which is required; unknown keys and wrong types
 // are InputErrors naming the field ("repose.quick.powder_mass").
