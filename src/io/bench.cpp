@@ -6,6 +6,7 @@
 #include <omp.h>
 #include <random>
 #include <sys/resource.h>
+#include <time.h>
 
 #include "demcal/core/error.hpp"
 #include "demcal/dem/system.hpp"
@@ -17,6 +18,14 @@ using core::InputError;
 
 namespace {
 constexpr double d = 1.27e-3, r = d / 2, spacing = 1.1 * d;
+
+// CPU time of the whole process [s]: on a shared machine it moves far less than wall time when
+// another job takes the second core, so two builds can be compared on one thread by it.
+double process_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 double peak_rss_mb() {
   rusage u{};
@@ -79,6 +88,7 @@ void bench_bed(std::FILE* out, bool cohesive, const BedBenchOptions& o) {
     const std::size_t rebuilds0 = s.neighbour_rebuilds();
     double contacts = 0;
     const auto t1 = std::chrono::steady_clock::now();
+    const double cpu1 = process_cpu_s();
     const long chunk = 100;
     long timed = 0;
     for (; timed < o.timed_steps; timed += chunk) {
@@ -86,13 +96,14 @@ void bench_bed(std::FILE* out, bool cohesive, const BedBenchOptions& o) {
       contacts += s.contact_count();
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    const double cpu = process_cpu_s() - cpu1;
     const double rate = static_cast<double>(s.size()) * timed / wall;
     fmt::print(out,
                "  {} | {} thread{} | {:6.2f} M particle-steps/s | {} steps in {:.2f} s | "
-               "{:.2f} contacts/particle | {} rebuilds | peak RSS {:.0f} MB\n",
+               "{:.2f} contacts/particle | {} rebuilds | peak RSS {:.0f} MB | CPU {:.2f} s ({:.2f} M per CPU-s)\n",
                model, threads, threads > 1 ? "s" : " ", rate / 1e6, timed, wall,
                2.0 * contacts / static_cast<double>(timed / chunk) / s.size(), s.neighbour_rebuilds() - rebuilds0,
-               peak_rss_mb());
+               peak_rss_mb(), cpu, static_cast<double>(s.size()) * timed / cpu / 1e6);
     std::fflush(out);
   }
 }
