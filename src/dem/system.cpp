@@ -515,6 +515,17 @@ void System::compute_forces() {
   for (int c = 0; c < 27; ++c) shifts[c] = image_shift(static_cast<std::uint8_t>(c));
   const double dt = dt_;
   const int nt = options_.threads > 0 ? options_.threads : omp_get_max_threads();
+  // Plain Hertz–Mindlin between particles (no JKR, e(v) or rolling in any pair): the pair loop
+  // then runs a kernel with none of their branches, fewer divisions and no ContactInput/Output
+  // round trip through memory. Walls and meshes keep the general law (a few % of the contacts).
+  bool plain = true;
+  for (std::size_t a = 0; a < table_.size(); ++a)
+    for (std::size_t b = 0; b < table_.size(); ++b) {
+      const PairParams& q = table_.pair(a, b).params;
+      if ((q.normal == NormalModel::jkr && q.surface_energy > 0.0) || q.restitution_velocity_exponent > 0.0 ||
+          q.rolling != RollingModel::none)
+        plain = false;
+    }
   // Pass 1, by rows: particle i owns its row, so its side of every pair (and its walls) is
   // summed without races; the j side goes to the pair's slot. Pass 2 adds the slots through the
   // transpose list. The order of every sum is fixed, so any thread count gives the same bits.
@@ -528,44 +539,97 @@ void System::compute_forces() {
       const Vec3 xi = x_[i], vi = v_[i], wi = w_[i];
       const double ri = radius_[i];
       const std::uint32_t mi = material_[i];
-      for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
-        const std::uint32_t j = pair_j_[p];
-        const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
-        const double dist2 = d.squaredNorm();
-        if (dist2 >= pair_cut2_[p]) {
-          if (pair_active_[p]) {
-            pair_hist_[p] = ContactHistory{};
-            pair_active_[p] = 0;
+      if (plain) {
+        const double imi = inv_mass_[i];
+        for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+          const std::uint32_t j = pair_j_[p];
+          const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
+          const double dist2 = d.squaredNorm();
+          const double rj = radius_[j];
+          double dist = 0.0, overlap = 0.0;
+          if (dist2 < pair_cut2_[p]) {
+            dist = std::sqrt(dist2);
+            overlap = ri + rj - dist;
           }
-          continue;
-        }
-        const double rj = radius_[j];
-        const double dist = std::sqrt(dist2);
-        ContactInput in;
-        in.n = d / dist;
-        in.overlap = ri + rj - dist;
-        worst = std::max(worst, in.overlap / std::min(ri, rj));
-        in.r_eff = ri * rj / (ri + rj);
-        in.lever_i = ri - 0.5 * in.overlap;
-        in.lever_j = rj - 0.5 * in.overlap;
-        in.w_i = wi;
-        in.w_j = w_[j];
-        in.v_rel = vi - v_[j] - in.lever_i * wi.cross(in.n) - in.lever_j * in.w_j.cross(in.n);
-        in.inv_mass_i = inv_mass_[i];
-        in.inv_mass_j = inv_mass_[j];
-        in.inv_inertia_i = inv_inertia_[i];
-        in.inv_inertia_j = inv_inertia_[j];
-        in.dt = dt;
-        in.jkr_length = pair_jkr_len_[p];
-        ContactOutput out;
-        const bool act = evaluate_contact(table_.pair(mi, material_[j]), in, pair_hist_[p], out);
-        pair_active_[p] = act;
-        if (act) {
-          const Vec3 nxf = in.n.cross(out.force);
-          f += out.force;
-          t += out.roll_torque_i - in.lever_i * nxf;
-          pair_slot_[p] = PairSlot{-out.force, out.roll_torque_j - in.lever_j * nxf};
+          if (!(overlap > 0.0)) {
+            if (pair_active_[p]) {
+              pair_hist_[p] = ContactHistory{};
+              pair_active_[p] = 0;
+            }
+            continue;
+          }
+          // The largest overlap ratio only needs its division when it may set a new maximum; the
+          // margin (far above the rounding of worst·r_min) keeps the result the exact maximum, so
+          // it does not depend on the order of the pairs, i.e. on the thread count.
+          const double rmin = std::min(ri, rj);
+          if (overlap > worst * rmin * (1.0 - 0x1p-40)) worst = std::max(worst, overlap / rmin);
+          // One division gives R* = ri·rj/(ri+rj) and m* = 1/(1/mi + 1/mj) (m* = 0 if neither
+          // body moves, as effective_mass_from_inverse); it does not wait for the square root.
+          const double sum = ri + rj, ims = imi + inv_mass_[j];
+          const double ims1 = ims > 0.0 ? ims : 1.0;
+          const double q = 1.0 / (sum * ims1);
+          const double r_eff = ri * rj * ims1 * q;
+          const double m_eff = ims > 0.0 ? sum * q : 0.0;
+          const Vec3 nrm = d * (1.0 / dist);
+          const PairConstants& pc = table_.pair(mi, material_[j]);
+          const double a = std::sqrt(r_eff * overlap);  // contact radius
+          const double f_el = 4.0 / 3.0 * pc.e_star * a * overlap;
+          const double lever_i = ri - 0.5 * overlap, lever_j = rj - 0.5 * overlap;
+          const Vec3 v_rel = vi - v_[j] - (lever_i * wi + lever_j * w_[j]).cross(nrm);
+          const double vn = v_rel.dot(nrm);
+          const double eta_n = pc.damping_factor * std::sqrt(2.0 * pc.e_star * a * m_eff);
+          const Vec3 v_t = v_rel - vn * nrm;
+          const Vec3 ft = mindlin_tangential_inline(pair_hist_[p].tangential, nrm, v_t, dt, 8.0 * pc.g_star * a,
+                                                    eta_n * pc.tangential_damping_ratio,
+                                                    pc.params.static_friction * f_el);
+          const Vec3 force = (f_el - eta_n * vn) * nrm + ft;
+          const Vec3 nxf = nrm.cross(ft);  // n × F: the normal part has no moment
+          f += force;
+          t -= lever_i * nxf;
+          pair_slot_[p] = PairSlot{-force, -lever_j * nxf};
+          pair_active_[p] = 1;
           ++count;
+        }
+      } else {
+        for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+          const std::uint32_t j = pair_j_[p];
+          const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
+          const double dist2 = d.squaredNorm();
+          if (dist2 >= pair_cut2_[p]) {
+            if (pair_active_[p]) {
+              pair_hist_[p] = ContactHistory{};
+              pair_active_[p] = 0;
+            }
+            continue;
+          }
+          const double rj = radius_[j];
+          const double dist = std::sqrt(dist2);
+          ContactInput in;
+          in.n = d / dist;
+          in.overlap = ri + rj - dist;
+          worst = std::max(worst, in.overlap / std::min(ri, rj));
+          in.r_eff = ri * rj / (ri + rj);
+          in.lever_i = ri - 0.5 * in.overlap;
+          in.lever_j = rj - 0.5 * in.overlap;
+          in.w_i = wi;
+          in.w_j = w_[j];
+          in.v_rel = vi - v_[j] - in.lever_i * wi.cross(in.n) - in.lever_j * in.w_j.cross(in.n);
+          in.inv_mass_i = inv_mass_[i];
+          in.inv_mass_j = inv_mass_[j];
+          in.inv_inertia_i = inv_inertia_[i];
+          in.inv_inertia_j = inv_inertia_[j];
+          in.dt = dt;
+          in.jkr_length = pair_jkr_len_[p];
+          ContactOutput out;
+          const bool act = evaluate_contact(table_.pair(mi, material_[j]), in, pair_hist_[p], out);
+          pair_active_[p] = act;
+          if (act) {
+            const Vec3 nxf = in.n.cross(out.force);
+            f += out.force;
+            t += out.roll_torque_i - in.lever_i * nxf;
+            pair_slot_[p] = PairSlot{-out.force, out.roll_torque_j - in.lever_j * nxf};
+            ++count;
+          }
         }
       }
       // A contact with a kinematic wall (plane or mesh) whose surface moves at v_wall at the contact.

@@ -137,16 +137,29 @@ inline double hertz_impact_duration(double m_eff, double v, double e_star, doubl
 // turns with the bodies; the spring should neither grow nor vanish by that turn).
 inline void rotate_into_plane(Vec3& h, const Vec3& n) {
   const double before = h.squaredNorm();
-  if (before == 0.0) return;
-  h -= n * n.dot(h);
-  const double after = h.squaredNorm();
-  if (after > 0.0) h *= std::sqrt(before / after);
+  const double c = n.dot(h);
+  h -= c * n;
+  // The projection removes x = c²/|h|² of |h|² (n is a unit vector), so the factor restoring the
+  // length is √(before/after) = (1 − x)^(−1/2). The plane turns little per step: below x = 2^-54
+  // the factor is 1 to within half an ulp, and below 2^-14 its series to x³ is exact to 2^-58,
+  // which replaces a square root and a division (the longest latency of a contact) by one division.
+  const double c2 = c * c;
+  if (c2 <= 0x1p-54 * before) return;
+  if (c2 <= 0x1p-14 * before) {
+    const double x = c2 / before;
+    h *= 1.0 + x * (0.5 + x * (0.375 + x * 0.3125));
+  } else {
+    const double after = h.squaredNorm();
+    if (after > 0.0) h *= std::sqrt(before / after);
+  }
 }
 
 // Mindlin no-slip spring on the accumulated displacement δ_t (EDEM), with Coulomb cap.
 // On slip the spring is reset so that spring + dashpot equal the cap (so unloading is elastic).
-inline Vec3 mindlin_tangential(Vec3& spring, const Vec3& n, const Vec3& v_t, double dt,
-                               double s_t, double eta_t, double f_max) {
+// Forced inline into a loop that evaluates it per contact (the plain Hertz pair loop), where a call
+// costs the spills of the caller's live registers; mindlin_tangential below is the same law.
+[[gnu::always_inline]] inline Vec3 mindlin_tangential_inline(Vec3& spring, const Vec3& n, const Vec3& v_t,
+                                                             double dt, double s_t, double eta_t, double f_max) {
   rotate_into_plane(spring, n);
   spring += v_t * dt;
   Vec3 f = -s_t * spring - eta_t * v_t;
@@ -157,6 +170,10 @@ inline Vec3 mindlin_tangential(Vec3& spring, const Vec3& n, const Vec3& v_t, dou
     else spring.setZero();
   }
   return f;
+}
+inline Vec3 mindlin_tangential(Vec3& spring, const Vec3& n, const Vec3& v_t, double dt, double s_t,
+                               double eta_t, double f_max) {
+  return mindlin_tangential_inline(spring, n, v_t, dt, s_t, eta_t, f_max);
 }
 
 // Type A torque on one body [N·m].
