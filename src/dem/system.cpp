@@ -167,8 +167,13 @@ Vec3 System::sphere_drag(std::size_t i) const {
   return options_.air.enabled ? options_.air.force(v_[i], 2.0 * radius_[i]) : Vec3::Zero();
 }
 
-void System::half_kick(std::size_t i, double half, const Vec3& g) {
-  if (inv_mass_[i] > 0.0) v_[i] += half * ((f_[i] + sphere_drag(i) + external_f_[i]) * inv_mass_[i] + g);
+// Inline (both kicks of step() call it per particle) and without the drag call when air is off.
+[[gnu::always_inline]] inline void System::half_kick(std::size_t i, double half, const Vec3& g) {
+  if (inv_mass_[i] > 0.0) {
+    Vec3 f = f_[i];
+    if (options_.air.enabled) f += options_.air.force(v_[i], 2.0 * radius_[i]);
+    v_[i] += half * ((f + external_f_[i]) * inv_mass_[i] + g);
+  }
   w_[i] += (half * inv_inertia_[i]) * t_[i];
 }
 
@@ -814,11 +819,15 @@ void System::step() {
   for (const Body& b : bodies_) place_members(b, body_omega(b, b.q));
   bool bad = false;
   auto kick = [&](bool& bad) {
+    // u − u is 0 for a finite u and NaN for ±inf or NaN, so one sum per particle replaces nine
+    // tests and branches; the sum never overflows (it only ever adds zeros) and stays NaN once NaN.
+    double probe = 0.0;
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       if (body_of_[i] < 0) half_kick(i, half, g);
-      bad = bad || !x_[i].allFinite() || !v_[i].allFinite() || !w_[i].allFinite();
+      probe += ((x_[i] - x_[i]) + (v_[i] - v_[i]) + (w_[i] - w_[i])).sum();
     }
+    bad = bad || !(probe == 0.0);
   };
   if (parallel) {
 #pragma omp parallel num_threads(nt) reduction(|| : bad)
