@@ -208,7 +208,8 @@ void System::set_body_velocity(std::size_t b, const Vec3& v, const Vec3& angular
   forces_valid_ = false;
 }
 
-double System::wall_overlap(std::size_t i, const PlaneWall& w) const {
+// Inline: the force loop asks it for every particle and wall each step.
+[[gnu::always_inline]] inline double System::wall_overlap(std::size_t i, const PlaneWall& w) const {
   const Vec3 d = x_[i] - w.point;
   const double h = d.dot(w.normal);
   if (w.radius > 0.0 && (d - h * w.normal).squaredNorm() > w.radius * w.radius)
@@ -546,6 +547,7 @@ void System::compute_forces() {
       const std::uint32_t mi = material_[i];
       if (plain) {
         const double imi = inv_mass_[i];
+        const PairConstants* pc_row = &table_.pair(mi, 0);  // row mi of the pair table
         for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
           const std::uint32_t j = pair_j_[p];
           const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
@@ -576,7 +578,7 @@ void System::compute_forces() {
           const double r_eff = ri * rj * ims1 * q;
           const double m_eff = ims > 0.0 ? sum * q : 0.0;
           const Vec3 nrm = d * (1.0 / dist);
-          const PairConstants& pc = table_.pair(mi, material_[j]);
+          const PairConstants& pc = pc_row[material_[j]];
           const double a = std::sqrt(r_eff * overlap);  // contact radius
           const double f_el = 4.0 / 3.0 * pc.e_star * a * overlap;
           const double lever_i = ri - 0.5 * overlap, lever_j = rj - 0.5 * overlap;
