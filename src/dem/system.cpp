@@ -169,8 +169,13 @@ Vec3 System::sphere_drag(std::size_t i) const {
   return options_.air.enabled ? options_.air.force(v_[i], 2.0 * radius_[i]) : Vec3::Zero();
 }
 
-void System::half_kick(std::size_t i, double half, const Vec3& g) {
-  if (inv_mass_[i] > 0.0) v_[i] += half * ((f_[i] + sphere_drag(i) + external_f_[i]) * inv_mass_[i] + g);
+// Inline (both kicks of step() call it per particle) and without the drag call when air is off.
+[[gnu::always_inline]] inline void System::half_kick(std::size_t i, double half, const Vec3& g) {
+  if (inv_mass_[i] > 0.0) {
+    Vec3 f = f_[i];
+    if (options_.air.enabled) f += options_.air.force(v_[i], 2.0 * radius_[i]);
+    v_[i] += half * ((f + external_f_[i]) * inv_mass_[i] + g);
+  }
   w_[i] += (half * inv_inertia_[i]) * t_[i];
 }
 
@@ -205,7 +210,8 @@ void System::set_body_velocity(std::size_t b, const Vec3& v, const Vec3& angular
   forces_valid_ = false;
 }
 
-double System::wall_overlap(std::size_t i, const PlaneWall& w) const {
+// Inline: the force loop asks it for every particle and wall each step.
+[[gnu::always_inline]] inline double System::wall_overlap(std::size_t i, const PlaneWall& w) const {
   const Vec3 d = x_[i] - w.point;
   const double h = d.dot(w.normal);
   if (w.radius > 0.0 && (d - h * w.normal).squaredNorm() > w.radius * w.radius)
@@ -590,6 +596,17 @@ void System::compute_forces() {
   for (int c = 0; c < 27; ++c) shifts[c] = image_shift(static_cast<std::uint8_t>(c));
   const double dt = dt_;
   const int nt = options_.threads > 0 ? options_.threads : omp_get_max_threads();
+  // Plain Hertz–Mindlin between particles (no JKR, e(v) or rolling in any pair): the pair loop
+  // then runs a kernel with none of their branches, fewer divisions and no ContactInput/Output
+  // round trip through memory. Walls and meshes keep the general law (a few % of the contacts).
+  bool plain = true;
+  for (std::size_t a = 0; a < table_.size(); ++a)
+    for (std::size_t b = 0; b < table_.size(); ++b) {
+      const PairParams& q = table_.pair(a, b).params;
+      if ((q.normal == NormalModel::jkr && q.surface_energy > 0.0) || q.restitution_velocity_exponent > 0.0 ||
+          q.rolling != RollingModel::none)
+        plain = false;
+    }
   // Pass 1, by rows: particle i owns its row, so its side of every pair (and its walls) is
   // summed without races; the j side goes to the pair's slot. Pass 2 adds the slots through the
   // transpose list. The order of every sum is fixed, so any thread count gives the same bits.
@@ -605,44 +622,98 @@ void System::compute_forces() {
       const Vec3 xi = x_[i], vi = v_[i], wi = w_[i];
       const double ri = radius_[i];
       const std::uint32_t mi = material_[i];
-      for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
-        const std::uint32_t j = pair_j_[p];
-        const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
-        const double dist2 = d.squaredNorm();
-        if (dist2 >= pair_cut2_[p]) {
-          if (pair_active_[p]) {
-            pair_hist_[p] = ContactHistory{};
-            pair_active_[p] = 0;
+      if (plain) {
+        const double imi = inv_mass_[i];
+        const PairConstants* pc_row = &table_.pair(mi, 0);  // row mi of the pair table
+        for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+          const std::uint32_t j = pair_j_[p];
+          const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
+          const double dist2 = d.squaredNorm();
+          const double rj = radius_[j];
+          double dist = 0.0, overlap = 0.0;
+          if (dist2 < pair_cut2_[p]) {
+            dist = std::sqrt(dist2);
+            overlap = ri + rj - dist;
           }
-          continue;
-        }
-        const double rj = radius_[j];
-        const double dist = std::sqrt(dist2);
-        ContactInput in;
-        in.n = d / dist;
-        in.overlap = ri + rj - dist;
-        worst = std::max(worst, in.overlap / std::min(ri, rj));
-        in.r_eff = ri * rj / (ri + rj);
-        in.lever_i = ri - 0.5 * in.overlap;
-        in.lever_j = rj - 0.5 * in.overlap;
-        in.w_i = wi;
-        in.w_j = w_[j];
-        in.v_rel = vi - v_[j] - in.lever_i * wi.cross(in.n) - in.lever_j * in.w_j.cross(in.n);
-        in.inv_mass_i = inv_mass_[i];
-        in.inv_mass_j = inv_mass_[j];
-        in.inv_inertia_i = inv_inertia_[i];
-        in.inv_inertia_j = inv_inertia_[j];
-        in.dt = dt;
-        in.jkr_length = pair_jkr_len_[p];
-        ContactOutput out;
-        const bool act = evaluate_contact(table_.pair(mi, material_[j]), in, pair_hist_[p], out);
-        pair_active_[p] = act;
-        if (act) {
-          const Vec3 nxf = in.n.cross(out.force);
-          f += out.force;
-          t += out.roll_torque_i - in.lever_i * nxf;
-          pair_slot_[p] = PairSlot{-out.force, out.roll_torque_j - in.lever_j * nxf};
+          if (!(overlap > 0.0)) {
+            if (pair_active_[p]) {
+              pair_hist_[p] = ContactHistory{};
+              pair_active_[p] = 0;
+            }
+            continue;
+          }
+          // The largest overlap ratio only needs its division when it may set a new maximum; the
+          // margin (far above the rounding of worst·r_min) keeps the result the exact maximum, so
+          // it does not depend on the order of the pairs, i.e. on the thread count.
+          const double rmin = std::min(ri, rj);
+          if (overlap > worst * rmin * (1.0 - 0x1p-40)) worst = std::max(worst, overlap / rmin);
+          // One division gives R* = ri·rj/(ri+rj) and m* = 1/(1/mi + 1/mj) (m* = 0 if neither
+          // body moves, as effective_mass_from_inverse); it does not wait for the square root.
+          const double sum = ri + rj, ims = imi + inv_mass_[j];
+          const double ims1 = ims > 0.0 ? ims : 1.0;
+          const double q = 1.0 / (sum * ims1);
+          const double r_eff = ri * rj * ims1 * q;
+          const double m_eff = ims > 0.0 ? sum * q : 0.0;
+          const Vec3 nrm = d * (1.0 / dist);
+          const PairConstants& pc = pc_row[material_[j]];
+          const double a = std::sqrt(r_eff * overlap);  // contact radius
+          const double f_el = 4.0 / 3.0 * pc.e_star * a * overlap;
+          const double lever_i = ri - 0.5 * overlap, lever_j = rj - 0.5 * overlap;
+          const Vec3 v_rel = vi - v_[j] - (lever_i * wi + lever_j * w_[j]).cross(nrm);
+          const double vn = v_rel.dot(nrm);
+          const double eta_n = pc.damping_factor * std::sqrt(2.0 * pc.e_star * a * m_eff);
+          const Vec3 v_t = v_rel - vn * nrm;
+          const Vec3 ft = mindlin_tangential_inline(pair_hist_[p].tangential, nrm, v_t, dt, 8.0 * pc.g_star * a,
+                                                    eta_n * pc.tangential_damping_ratio,
+                                                    pc.params.static_friction * f_el);
+          const Vec3 force = (f_el - eta_n * vn) * nrm + ft;
+          const Vec3 nxf = nrm.cross(ft);  // n × F: the normal part has no moment
+          f += force;
+          t -= lever_i * nxf;
+          pair_slot_[p] = PairSlot{-force, -lever_j * nxf};
+          pair_active_[p] = 1;
           ++count;
+        }
+      } else {
+        for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+          const std::uint32_t j = pair_j_[p];
+          const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
+          const double dist2 = d.squaredNorm();
+          if (dist2 >= pair_cut2_[p]) {
+            if (pair_active_[p]) {
+              pair_hist_[p] = ContactHistory{};
+              pair_active_[p] = 0;
+            }
+            continue;
+          }
+          const double rj = radius_[j];
+          const double dist = std::sqrt(dist2);
+          ContactInput in;
+          in.n = d / dist;
+          in.overlap = ri + rj - dist;
+          worst = std::max(worst, in.overlap / std::min(ri, rj));
+          in.r_eff = ri * rj / (ri + rj);
+          in.lever_i = ri - 0.5 * in.overlap;
+          in.lever_j = rj - 0.5 * in.overlap;
+          in.w_i = wi;
+          in.w_j = w_[j];
+          in.v_rel = vi - v_[j] - in.lever_i * wi.cross(in.n) - in.lever_j * in.w_j.cross(in.n);
+          in.inv_mass_i = inv_mass_[i];
+          in.inv_mass_j = inv_mass_[j];
+          in.inv_inertia_i = inv_inertia_[i];
+          in.inv_inertia_j = inv_inertia_[j];
+          in.dt = dt;
+          in.jkr_length = pair_jkr_len_[p];
+          ContactOutput out;
+          const bool act = evaluate_contact(table_.pair(mi, material_[j]), in, pair_hist_[p], out);
+          pair_active_[p] = act;
+          if (act) {
+            const Vec3 nxf = in.n.cross(out.force);
+            f += out.force;
+            t += out.roll_torque_i - in.lever_i * nxf;
+            pair_slot_[p] = PairSlot{-out.force, out.roll_torque_j - in.lever_j * nxf};
+            ++count;
+          }
         }
       }
       if (group_of_[i] >= 0) {  // a glued bed does not touch the walls it is glued to
@@ -836,12 +907,16 @@ void System::step() {
   for (const Body& b : bodies_) place_members(b, body_omega(b, b.q));
   bool bad = false;
   auto kick = [&](bool& bad) {
+    // u − u is 0 for a finite u and NaN for ±inf or NaN, so one sum per particle replaces nine
+    // tests and branches; the sum never overflows (it only ever adds zeros) and stays NaN once NaN.
+    double probe = 0.0;
 #pragma omp for schedule(static)
     for (std::size_t q = 0; q < n_moving; ++q) {
       const std::size_t i = moving_[q];
       if (body_of_[i] < 0) half_kick(i, half, g);
-      bad = bad || !x_[i].allFinite() || !v_[i].allFinite() || !w_[i].allFinite();
+      probe += ((x_[i] - x_[i]) + (v_[i] - v_[i]) + (w_[i] - w_[i])).sum();
     }
+    bad = bad || !(probe == 0.0);
   };
   if (parallel) {
 #pragma omp parallel num_threads(nt) reduction(|| : bad)
