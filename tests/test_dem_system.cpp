@@ -160,37 +160,49 @@ TEST_CASE("type A rolling friction stops a rolling sphere at the energy-balance 
   }
 }
 
-TEST_CASE("1 and 2 threads give the same run (periodic, JKR, type C, floor)") {
-  auto run = [](int threads) {
-    PairParams p;
-    p.restitution = 0.3;
-    p.static_friction = 0.6;
-    p.rolling_friction = 0.3;
-    p.rolling = RollingModel::epsd;
-    p.normal = NormalModel::jkr;
-    p.surface_energy = 0.3;
-    System s = make_system(p);
-    s.set_threads(threads);
-    add_gas(s, 8, 2.4 * R, 0.05, 3);
-    s.add_wall(PlaneWall{Vec3(0, 0, -12 * R), Vec3::UnitZ(), 0});
-    s.set_periodic(0, -9.6 * R, 9.6 * R);
-    s.set_periodic(1, -9.6 * R, 9.6 * R);
-    s.set_time_step(0.2 * s.rayleigh_time());
-    s.run(6000);
-    return s;
-  };
-  const System a = run(1), b = run(2);
-  double dx = 0, dv = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    dx = std::max(dx, (a.position(i) - b.position(i)).norm());
-    dv = std::max(dv, (a.velocity(i) - b.velocity(i)).norm());
+TEST_CASE("1 and 2 threads give the same run (periodic, floor; JKR and type C, and the plain Hertz-Mindlin kernel)") {
+  // The general law, and plain Hertz–Mindlin, which runs the separate pair kernel.
+  for (const bool plain : {false, true}) {
+    auto run = [plain](int threads) {
+      PairParams p;
+      p.restitution = 0.3;
+      p.static_friction = 0.6;
+      if (!plain) {
+        p.rolling_friction = 0.3;
+        p.rolling = RollingModel::epsd;
+        p.normal = NormalModel::jkr;
+        p.surface_energy = 0.3;
+      }
+      System s = make_system(p);
+      s.set_threads(threads);
+      // Without cohesion nothing holds the gas together: a hotter gas keeps it colliding.
+      add_gas(s, 8, 2.4 * R, plain ? 0.5 : 0.05, 3);
+      s.add_wall(PlaneWall{Vec3(0, 0, -12 * R), Vec3::UnitZ(), 0});
+      s.set_periodic(0, -9.6 * R, 9.6 * R);
+      s.set_periodic(1, -9.6 * R, 9.6 * R);
+      s.set_time_step(0.2 * s.rayleigh_time());
+      std::size_t contacts = 0;  // summed over samples every 50 steps: how much the run collided
+      for (int k = 0; k < 120; ++k) {
+        s.run(50);
+        contacts += s.contact_count();
+      }
+      return std::pair{std::move(s), contacts};
+    };
+    const auto [a, sampled] = run(1);
+    const System b = run(2).first;
+    double dx = 0, dv = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      dx = std::max(dx, (a.position(i) - b.position(i)).norm());
+      dv = std::max(dv, (a.velocity(i) - b.velocity(i)).norm());
+    }
+    MESSAGE(fmt::format("threads ({}): {} particles, {} contacts at the end, {} over 120 samples; max |Δx| = {:.3g} m, "
+                        "max |Δv| = {:.3g} m/s", plain ? "plain Hertz-Mindlin" : "JKR, type C", a.size(), a.contact_count(),
+                        sampled, dx, dv));
+    CHECK(sampled > 1000);
+    CHECK(a.contact_count() == b.contact_count());
+    CHECK(dx == 0.0);
+    CHECK(dv == 0.0);
   }
-  MESSAGE(fmt::format("threads: {} particles, {} contacts; max |Δx| = {:.3g} m, max |Δv| = {:.3g} m/s",
-                      a.size(), a.contact_count(), dx, dv));
-  CHECK(a.contact_count() > 100);
-  CHECK(a.contact_count() == b.contact_count());
-  CHECK(dx <= 1e-12);
-  CHECK(dv <= 1e-12);
 }
 
 TEST_CASE("bad input and instabilities are clear errors") {

@@ -104,16 +104,18 @@ dem::SystemOptions plate_options(const PowderPlate& p, dem::SystemOptions o = {}
 // Glues a hexagonal monolayer of touching powder spheres of diameter d onto the plane through
 // `origin` with unit normal n (centres d/2 above it), rows along eu, covering u ∈ [u0, u1] and
 // v ∈ [v0, v1] of the in-plane axes eu, ev. The lattice has a sphere at the origin whatever the
-// extents, so widening the bed does not move the bumps under the seed. Returns the new indices.
-std::vector<std::size_t> glue_bed_patch(dem::System& s, const Vec3& origin, const Vec3& eu, const Vec3& ev,
-                                        const Vec3& n, double d, double u0, double u1, double v0, double v1) {
+// extents, so widening the bed does not move the bumps under the seed. Returns the new indices;
+// `test` names the config in the error for a bed too large.
+std::vector<std::size_t> glue_bed_patch(dem::System& s, const std::string& test, const Vec3& origin, const Vec3& eu,
+                                        const Vec3& ev, const Vec3& n, double d, double u0, double u1, double v0,
+                                        double v1) {
   const double row = d * std::sqrt(3.0) / 2;
   const long k0 = std::lround(std::ceil(v0 / row)), k1 = std::lround(std::floor(v1 / row));
   const long q0 = std::lround(std::floor(u0 / d)) - 1, q1 = std::lround(std::ceil(u1 / d));
   constexpr long max_spheres = 1000000;
   const long count = (k1 - k0 + 1) * (q1 - q0 + 1);
   if (count > max_spheres)
-    throw InputError("plate.bed_diameter", fmt::format("{} m glues about {} spheres on this plate; at most {} are "
+    throw InputError(test + ".bed_diameter", fmt::format("{} m glues about {} spheres on this plate; at most {} are "
                                                        "allowed (raise the diameter or shrink the bed)",
                                                        d, count, max_spheres));
   std::vector<std::size_t> members;
@@ -210,7 +212,7 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
     std::size_t bed_spheres = 0;
     if (config_.plate.bed) {
       const double m = config_.plate.bed_margin;
-      const auto bed = glue_bed_patch(s, Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ(),
+      const auto bed = glue_bed_patch(s, "rebound", Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ(),
                                       config_.plate.bed_diameter, -m, m, -m, m);
       s.add_kinematic_group(bed);
       bed_spheres = bed.size();
@@ -336,7 +338,7 @@ Responses InclineTest::evaluate(const core::ParameterSet& params, const std::vec
   std::vector<std::size_t> bed;
   if (config_.plate.bed) {
     const double m = config_.plate.bed_margin;
-    bed = glue_bed_patch(s, Vec3::Zero(), tilt * Vec3::UnitX(), tilt * Vec3::UnitY(), tilt * Vec3::UnitZ(),
+    bed = glue_bed_patch(s, "incline", Vec3::Zero(), tilt * Vec3::UnitX(), tilt * Vec3::UnitY(), tilt * Vec3::UnitZ(),
                          config_.plate.bed_diameter, -m, m, -m, m);
   }
   const std::size_t bed_group = s.add_kinematic_group(bed);
@@ -443,10 +445,11 @@ Responses RollingTest::evaluate(const core::ParameterSet& params, const std::vec
     if (config_.plate.bed) {
       const double d = config_.plate.bed_diameter;
       const Vec3 down_slope(std::cos(alpha), 0, -std::sin(alpha));
-      auto slope = glue_bed_patch(s, Vec3::Zero(), down_slope, Vec3::UnitY(), incline_normal, d,
+      auto slope = glue_bed_patch(s, "rolling", Vec3::Zero(), down_slope, Vec3::UnitY(), incline_normal, d,
                                   -slope_length - config_.plate.bed_margin, 0, v0, v1);
       const auto plate =
-          glue_bed_patch(s, Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ(), d, 0.5 * d, config_.bed_length, v0, v1);
+          glue_bed_patch(s, "rolling", Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ(), d, 0.5 * d, config_.bed_length,
+                         v0, v1);
       slope.insert(slope.end(), plate.begin(), plate.end());
       s.add_kinematic_group(slope);
       bed_spheres = slope.size();
