@@ -207,51 +207,45 @@ void GasFlow::classify_faces() {
   has_outlet_ = false;
   for (int a = 0; a < 3; ++a) {
     const int na = grid_.cells[a];
-    std::array<int, 3> dims{grid_.cells[0], grid_.cells[1], grid_.cells[2]};
-    dims[a] += 1;
-    for (int k = 0; k < dims[2]; ++k)
-      for (int j = 0; j < dims[1]; ++j)
-        for (int i = 0; i < dims[0]; ++i) {
-          const std::array<int, 3> idx{i, j, k};
-          const std::size_t f = face_index(a, idx);
-          FaceType type = FaceType::closed;
-          double value = 0.0;
-          if (periodic_[a] && idx[a] == na) {
-            type = FaceType::image;
-          } else {
-            std::array<int, 3> lo = idx, hi = idx;
-            lo[a] -= 1;
-            long low = -1, high = -1;
-            if (lo[a] >= 0) low = static_cast<long>(cell_index(lo[0], lo[1], lo[2]));
-            else if (periodic_[a]) low = static_cast<long>(cell_index(a == 0 ? na - 1 : lo[0], a == 1 ? na - 1 : lo[1], a == 2 ? na - 1 : lo[2]));
-            if (hi[a] < na) high = static_cast<long>(cell_index(hi[0], hi[1], hi[2]));
-            if (low >= 0 && high >= 0) {
-              const bool fl = !solid_[low], fh = !solid_[high];
-              type = fl && fh ? FaceType::free : (fl || fh ? FaceType::wall : FaceType::closed);
-            } else {
-              const long inside = low >= 0 ? low : high;
-              if (!solid_[inside]) {
-                const GasBoundary& bc = boundary_[2 * a + (high < 0 ? 1 : 0)];
-                Vec3 centre = grid_.origin;
-                for (int b = 0; b < 3; ++b) centre[b] += grid_.cell_size * (b == a ? idx[b] : idx[b] + 0.5);
-                switch (bc.kind) {
-                  case GasBoundaryKind::inlet:
-                    if (!bc.region || bc.region(centre)) {
-                      type = FaceType::inlet;
-                      value = bc.velocity[a];
-                    } else {
-                      type = FaceType::wall;
-                    }
-                    break;
-                  case GasBoundaryKind::outlet: type = FaceType::outlet; has_outlet_ = true; break;
-                  default: type = FaceType::wall; break;
+    for_each_face(a, [&](const std::array<int, 3>& idx, std::size_t f) {
+      FaceType type = FaceType::closed;
+      double value = 0.0;
+      if (periodic_[a] && idx[a] == na) {
+        type = FaceType::image;
+      } else {
+        std::array<int, 3> lo = idx, hi = idx;
+        lo[a] -= 1;
+        long low = -1, high = -1;
+        if (lo[a] >= 0) low = static_cast<long>(cell_index(lo[0], lo[1], lo[2]));
+        else if (periodic_[a]) low = static_cast<long>(cell_index(a == 0 ? na - 1 : lo[0], a == 1 ? na - 1 : lo[1], a == 2 ? na - 1 : lo[2]));
+        if (hi[a] < na) high = static_cast<long>(cell_index(hi[0], hi[1], hi[2]));
+        if (low >= 0 && high >= 0) {
+          const bool fl = !solid_[low], fh = !solid_[high];
+          type = fl && fh ? FaceType::free : (fl || fh ? FaceType::wall : FaceType::closed);
+        } else {
+          const long inside = low >= 0 ? low : high;
+          if (!solid_[inside]) {
+            const GasBoundary& bc = boundary_[2 * a + (high < 0 ? 1 : 0)];
+            Vec3 centre = grid_.origin;
+            for (int b = 0; b < 3; ++b) centre[b] += grid_.cell_size * (b == a ? idx[b] : idx[b] + 0.5);
+            switch (bc.kind) {
+              case GasBoundaryKind::inlet:
+                if (!bc.region || bc.region(centre)) {
+                  type = FaceType::inlet;
+                  value = bc.velocity[a];
+                } else {
+                  type = FaceType::wall;
                 }
-              }
+                break;
+              case GasBoundaryKind::outlet: type = FaceType::outlet; has_outlet_ = true; break;
+              default: type = FaceType::wall; break;
             }
           }
-          face_type_[a][f] = type;
-          if (type == FaceType::wall || type == FaceType::closed || type == FaceType::inlet) u_[a][f] = value;
         }
+      }
+      face_type_[a][f] = type;
+      if (type == FaceType::wall || type == FaceType::closed || type == FaceType::inlet) u_[a][f] = value;
+    });
   }
   for (std::size_t c = 0; c < solid_.size(); ++c)
     if (solid_[c]) voidage_[c] = previous_voidage_[c] = 1.0;

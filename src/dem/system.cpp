@@ -37,6 +37,13 @@ System::System(InteractionTable table, SystemOptions options)
       if (!table_.is_set(i, j))
         throw InputError(fmt::format("interactions[{},{}]", i, j),
                          "every material pair needs interaction parameters");
+  for (std::size_t a = 0; a < table_.size(); ++a)
+    for (std::size_t b = 0; b < table_.size(); ++b) {
+      const PairParams& q = table_.pair(a, b).params;
+      if ((q.normal == NormalModel::jkr && q.surface_energy > 0.0) || q.restitution_velocity_exponent > 0.0 ||
+          q.rolling != RollingModel::none)
+        plain_pairs_ = false;
+    }
 }
 
 std::size_t System::add_sphere(const SphereSpec& s) {
@@ -596,17 +603,11 @@ void System::compute_forces() {
   for (int c = 0; c < 27; ++c) shifts[c] = image_shift(static_cast<std::uint8_t>(c));
   const double dt = dt_;
   const int nt = options_.threads > 0 ? options_.threads : omp_get_max_threads();
-  // Plain Hertz–Mindlin between particles (no JKR, e(v) or rolling in any pair): the pair loop
-  // then runs a kernel with none of their branches, fewer divisions and no ContactInput/Output
-  // round trip through memory. Walls and meshes keep the general law (a few % of the contacts).
-  bool plain = true;
-  for (std::size_t a = 0; a < table_.size(); ++a)
-    for (std::size_t b = 0; b < table_.size(); ++b) {
-      const PairParams& q = table_.pair(a, b).params;
-      if ((q.normal == NormalModel::jkr && q.surface_energy > 0.0) || q.restitution_velocity_exponent > 0.0 ||
-          q.rolling != RollingModel::none)
-        plain = false;
-    }
+  // Plain Hertz–Mindlin between particles (no JKR, e(v) or rolling in any pair, plain_pairs_): the
+  // pair loop then runs a kernel with none of their branches, fewer divisions and no
+  // ContactInput/Output round trip through memory. Walls and meshes keep the general law (a few %
+  // of the contacts).
+  const bool plain = plain_pairs_;
   // Pass 1, by rows: particle i owns its row, so its side of every pair (and its walls) is
   // summed without races; the j side goes to the pair's slot. Pass 2 adds the slots through the
   // transpose list. The order of every sum is fixed, so any thread count gives the same bits.
@@ -842,7 +843,6 @@ void System::step() {
     compute_forces();
     forces_valid_ = true;
   }
-  const std::size_t n = x_.size();
   const double dt = dt_, half = 0.5 * dt_;
   const Vec3 g = options_.gravity;
   double max_disp2 = 0.0;

@@ -340,8 +340,8 @@ Responses InclineTest::evaluate(const core::ParameterSet& params, const std::vec
     const double m = config_.plate.bed_margin;
     bed = glue_bed_patch(s, "incline", Vec3::Zero(), tilt * Vec3::UnitX(), tilt * Vec3::UnitY(), tilt * Vec3::UnitZ(),
                          config_.plate.bed_diameter, -m, m, -m, m);
+    s.add_kinematic_group(bed);  // group 0
   }
-  const std::size_t bed_group = s.add_kinematic_group(bed);
   dem::ClumpSpec c;
   c.material = seed_material;
   c.orientation = tilt;  // lying flat, long axis down the slope
@@ -352,7 +352,7 @@ Responses InclineTest::evaluate(const core::ParameterSet& params, const std::vec
   s.run(steps);
   const Vec3 settled = s.body_position(0);
   s.set_wall_motion(0, Vec3::Zero(), rate * axis, Vec3::Zero());
-  s.set_group_motion(bed_group, Vec3::Zero(), rate * axis, Vec3::Zero());
+  if (config_.plate.bed) s.set_group_motion(0, Vec3::Zero(), rate * axis, Vec3::Zero());
   const double t0 = s.time();
   const long every = std::max(1L, std::lround(config_.sample_interval / s.time_step()));
   std::vector<double> t{t0}, angle{start};

@@ -315,6 +315,9 @@ private:
   std::vector<std::uint32_t> tr_start_, tr_pair_;
 
   double skin_ = 0.0;
+  // No pair uses JKR, e(v) or rolling: the force loop's plain Hertz–Mindlin kernel applies (the
+  // table is fixed at construction, so this is decided once).
+  bool plain_pairs_ = true;
   std::size_t contact_count_ = 0;
   std::size_t rebuilds_ = 0;
   // Instability found during a parallel loop, reported afterwards.
