@@ -181,7 +181,8 @@ Vec3 System::sphere_drag(std::size_t i) const {
   if (inv_mass_[i] > 0.0) {
     Vec3 f = f_[i];
     if (options_.air.enabled) f += options_.air.force(v_[i], 2.0 * radius_[i]);
-    v_[i] += half * ((f + external_f_[i]) * inv_mass_[i] + g);
+    if (any_external_force_) f += external_f_[i];
+    v_[i] += half * (f * inv_mass_[i] + g);
   }
   w_[i] += (half * inv_inertia_[i]) * t_[i];
 }
@@ -192,6 +193,7 @@ void System::set_external_force(std::size_t i, const Vec3& f) {
     throw InputError("external_force", fmt::format("particle {} is a member of clump {}: set the body's force", i, body_of_[i]));
   if (!f.allFinite()) throw InputError("external_force", fmt::format("force on particle {} must be finite", i));
   external_f_[i] = f;
+  any_external_force_ = true;
 }
 
 void System::set_body_external_force(std::size_t b, const Vec3& f) {
@@ -202,6 +204,7 @@ void System::set_body_external_force(std::size_t b, const Vec3& f) {
 
 void System::clear_external_forces() {
   std::fill(external_f_.begin(), external_f_.end(), Vec3::Zero());
+  any_external_force_ = false;
   for (Body& b : bodies_) b.external_force = Vec3::Zero();
 }
 
@@ -489,7 +492,9 @@ void System::rebuild_neighbours() {
   std::vector<std::uint8_t> ps;
   std::vector<double> pc, pl;
   std::vector<ContactHistory> ph;
+  std::vector<Vec3> psp;
   std::vector<char> pa;
+  const bool plain = plain_pairs_;
   pi.reserve(pair_i_.size() + n);
   std::vector<std::pair<std::uint32_t, std::uint8_t>> row;
   const std::size_t n_old = row_start_.empty() ? 0 : row_start_.size() - 1;
@@ -534,19 +539,19 @@ void System::rebuild_neighbours() {
       pi.push_back(static_cast<std::uint32_t>(i));
       pj.push_back(j);
       ps.push_back(code);
+      while (q_old < q_end && pair_j_[q_old] < j) ++q_old;
+      const bool kept = q_old < q_end && pair_j_[q_old] == j;
+      pa.push_back(kept ? pair_active_[q_old] : 0);
+      if (plain) {  // the plain kernel's contact range is R_i + R_j and its history the spring alone
+        psp.push_back(kept ? pair_spring_[q_old] : Vec3::Zero());
+        continue;
+      }
       const PairConstants& k = table_.pair(material_[i], material_[j]);
       const double len = jkr_length_of(k, effective_radius(radius_[i], radius_[j]));
       const double cut = radius_[i] + radius_[j] - jkr::scaled_gap_min * len;
       pc.push_back(cut * cut);
       pl.push_back(len);
-      while (q_old < q_end && pair_j_[q_old] < j) ++q_old;
-      if (q_old < q_end && pair_j_[q_old] == j) {
-        ph.push_back(pair_hist_[q_old]);
-        pa.push_back(pair_active_[q_old]);
-      } else {
-        ph.emplace_back();
-        pa.push_back(0);
-      }
+      ph.push_back(kept ? pair_hist_[q_old] : ContactHistory{});
     }
     row_start[i + 1] = static_cast<std::uint32_t>(pi.size());
   }
@@ -557,6 +562,7 @@ void System::rebuild_neighbours() {
   pair_cut2_ = std::move(pc);
   pair_jkr_len_ = std::move(pl);
   pair_hist_ = std::move(ph);
+  pair_spring_ = std::move(psp);
   pair_active_ = std::move(pa);
   pair_slot_.assign(pair_i_.size(), PairSlot{Vec3::Zero(), Vec3::Zero()});
 
@@ -631,14 +637,15 @@ void System::compute_forces() {
           const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
           const double dist2 = d.squaredNorm();
           const double rj = radius_[j];
+          const double sum = ri + rj;
           double dist = 0.0, overlap = 0.0;
-          if (dist2 < pair_cut2_[p]) {
+          if (dist2 < sum * sum) {
             dist = std::sqrt(dist2);
-            overlap = ri + rj - dist;
+            overlap = sum - dist;
           }
           if (!(overlap > 0.0)) {
             if (pair_active_[p]) {
-              pair_hist_[p] = ContactHistory{};
+              pair_spring_[p].setZero();
               pair_active_[p] = 0;
             }
             continue;
@@ -650,7 +657,7 @@ void System::compute_forces() {
           if (overlap > worst * rmin * (1.0 - 0x1p-40)) worst = std::max(worst, overlap / rmin);
           // One division gives R* = ri·rj/(ri+rj) and m* = 1/(1/mi + 1/mj) (m* = 0 if neither
           // body moves, as effective_mass_from_inverse); it does not wait for the square root.
-          const double sum = ri + rj, ims = imi + inv_mass_[j];
+          const double ims = imi + inv_mass_[j];
           const double ims1 = ims > 0.0 ? ims : 1.0;
           const double q = 1.0 / (sum * ims1);
           const double r_eff = ri * rj * ims1 * q;
@@ -664,7 +671,7 @@ void System::compute_forces() {
           const double vn = v_rel.dot(nrm);
           const double eta_n = pc.damping_factor * std::sqrt(2.0 * pc.e_star * a * m_eff);
           const Vec3 v_t = v_rel - vn * nrm;
-          const Vec3 ft = mindlin_tangential_inline(pair_hist_[p].tangential, nrm, v_t, dt, 8.0 * pc.g_star * a,
+          const Vec3 ft = mindlin_tangential_inline(pair_spring_[p], nrm, v_t, dt, 8.0 * pc.g_star * a,
                                                     eta_n * pc.tangential_damping_ratio,
                                                     pc.params.static_friction * f_el);
           const Vec3 force = (f_el - eta_n * vn) * nrm + ft;

@@ -33,7 +33,7 @@ double peak_rss_mb() {
   return u.ru_maxrss / 1024.0;
 }
 
-System make_bed(bool cohesive, int nx, int ny, int nz) {
+System make_bed(bool cohesive, int nx, int ny, int nz, bool shuffled) {
   const Material powder{"powder", 3e7, 0.296, 1833};
   InteractionTable t({powder});
   PairParams p;
@@ -52,21 +52,25 @@ System make_bed(bool cohesive, int nx, int ny, int nz) {
   s.set_periodic(1, 0.0, ny * spacing);
   std::mt19937_64 rng(2024);
   std::uniform_real_distribution<double> u(-0.03 * d, 0.03 * d);
+  std::vector<Vec3> sites;
   for (int k = 0; k < nz; ++k)
     for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) {
-        SphereSpec sp;
-        sp.radius = r;
-        sp.position = Vec3((i + 0.5) * spacing + u(rng), (j + 0.5) * spacing + u(rng), r + 0.05 * d + k * spacing + u(rng));
-        s.add_sphere(sp);
-      }
+      for (int i = 0; i < nx; ++i)
+        sites.emplace_back((i + 0.5) * spacing + u(rng), (j + 0.5) * spacing + u(rng), r + 0.05 * d + k * spacing + u(rng));
+  if (shuffled) std::shuffle(sites.begin(), sites.end(), rng);
+  for (const Vec3& x : sites) {
+    SphereSpec sp;
+    sp.radius = r;
+    sp.position = x;
+    s.add_sphere(sp);
+  }
   s.check_no_overlaps();
   s.set_time_step(3.3e-6);
   return s;
 }
 
 void bench_bed(std::FILE* out, bool cohesive, const BedBenchOptions& o) {
-  System s = make_bed(cohesive, o.size, o.size, o.layers);
+  System s = make_bed(cohesive, o.size, o.size, o.layers, o.shuffled);
   // Settling is not timed per thread count; it runs on the most threads asked for.
   omp_set_num_threads(*std::max_element(o.threads.begin(), o.threads.end()));
   const auto t0 = std::chrono::steady_clock::now();
@@ -80,8 +84,8 @@ void bench_bed(std::FILE* out, bool cohesive, const BedBenchOptions& o) {
   }
   const double settle_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string model = cohesive ? "JKR + type A rolling" : "Hertz-Mindlin      ";
-  fmt::print(out, "bed {}x{}x{} = {} spheres, {}: settled {} steps ({:.3g} s sim, {:.1f} s wall), KE {:.3g} J\n",
-             o.size, o.size, o.layers, s.size(), model, settle_steps, s.time(), settle_s, s.kinetic_energy());
+  fmt::print(out, "bed {}x{}x{} = {} spheres{}, {}: settled {} steps ({:.3g} s sim, {:.1f} s wall), KE {:.3g} J\n",
+             o.size, o.size, o.layers, s.size(), o.shuffled ? " added in random order" : "", model, settle_steps, s.time(), settle_s, s.kinetic_energy());
   std::fflush(out);
   for (int threads : o.threads) {
     omp_set_num_threads(threads);

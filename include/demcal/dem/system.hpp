@@ -259,6 +259,7 @@ private:
 
   // Particles (structure of arrays).
   std::vector<Vec3> x_, v_, w_, f_, t_, x_build_, external_f_;
+  bool any_external_force_ = false;  // external_f_ is all zero until set_external_force: the kicks skip it
   std::vector<double> radius_, mass_, inv_mass_, inv_inertia_;
   std::vector<std::uint32_t> material_;
   std::vector<char> fixed_;
@@ -307,9 +308,12 @@ private:
   // Half neighbour list in CSR form (j > i within row i, sorted by j), and its transpose.
   std::vector<std::uint32_t> row_start_, pair_i_, pair_j_;
   std::vector<std::uint8_t> pair_shift_;
+  // Per-pair constants and histories of the general law; the plain kernel (plain_pairs_) keeps only
+  // the tangential spring δ_t, in pair_spring_, so that its pair loop streams 24 bytes of history, not 72.
   std::vector<double> pair_cut2_;     // (R_i + R_j + JKR release gap)²
   std::vector<double> pair_jkr_len_;  // s_δ per pair
   std::vector<ContactHistory> pair_hist_;
+  std::vector<Vec3> pair_spring_;
   std::vector<PairSlot> pair_slot_;
   std::vector<char> pair_active_;
   std::vector<std::uint32_t> tr_start_, tr_pair_;

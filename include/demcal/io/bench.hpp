@@ -16,6 +16,9 @@ struct BedBenchOptions {
   std::vector<std::string> models{"jkr", "hertz"};  // "jkr" (JKR + type A rolling), "hertz"
   std::vector<int> threads{1, 2};
   long max_settle_steps = 200000;  // settling stops earlier once the bed is at rest
+  // Add the lattice's spheres in a random order (seeded), as a factory adds particles wherever they
+  // fall: neighbours in space are then far apart in memory unless the kernel reorders them.
+  bool shuffled = false;
 };
 
 // InputError naming the option ("--steps", "--size", "--model", "--threads") and its range.
