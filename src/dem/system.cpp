@@ -57,6 +57,8 @@ std::size_t System::add_sphere(const SphereSpec& s) {
     throw InputError(field, "position and velocities must be finite");
   const double m = table_.material(s.material).density * 4.0 / 3.0 * std::numbers::pi *
                    s.radius * s.radius * s.radius;
+  slot_of_.push_back(static_cast<std::uint32_t>(x_.size()));  // appended: slot and index agree
+  id_of_.push_back(static_cast<std::uint32_t>(x_.size()));
   x_.push_back(s.position);
   v_.push_back(s.velocity);
   w_.push_back(s.angular_velocity);
@@ -108,7 +110,7 @@ std::size_t System::add_clump(const ClumpTemplate& clump, const ClumpSpec& spec)
   b.drag_diameter = std::cbrt(6.0 * clump.properties.volume / std::numbers::pi);
   const Eigen::Matrix3d rot = b.q.toRotationMatrix();
   b.L = spec.rotation_locked ? Vec3::Zero() : Vec3(rot * b.inertia.cwiseProduct(rot.transpose() * spec.angular_velocity));
-  b.first = static_cast<std::uint32_t>(x_.size());
+  b.first = b.first_id = static_cast<std::uint32_t>(x_.size());
   b.count = static_cast<std::uint32_t>(clump.spheres.size());
   const long id = static_cast<long>(bodies_.size());
   const Vec3 omega = spec.rotation_locked ? Vec3::Zero() : spec.angular_velocity;
@@ -120,7 +122,7 @@ std::size_t System::add_clump(const ClumpTemplate& clump, const ClumpSpec& spec)
     sp.position = b.x + r;
     sp.velocity = b.v + omega.cross(r);
     sp.angular_velocity = omega;
-    const std::size_t i = add_sphere(sp);
+    const std::size_t i = slot_of_[add_sphere(sp)];
     body_of_[i] = id;
     body_offset_[i] = cs.center;
     // The contact law sees the body's mass (damping uses m*) and a representative inverse inertia
@@ -189,10 +191,11 @@ Vec3 System::sphere_drag(std::size_t i) const {
 
 void System::set_external_force(std::size_t i, const Vec3& f) {
   if (i >= x_.size()) throw InputError("external_force", fmt::format("particle {} must be < {}", i, x_.size()));
-  if (body_of_[i] >= 0)
-    throw InputError("external_force", fmt::format("particle {} is a member of clump {}: set the body's force", i, body_of_[i]));
+  const std::uint32_t k = slot_of_[i];
+  if (body_of_[k] >= 0)
+    throw InputError("external_force", fmt::format("particle {} is a member of clump {}: set the body's force", i, body_of_[k]));
   if (!f.allFinite()) throw InputError("external_force", fmt::format("force on particle {} must be finite", i));
-  external_f_[i] = f;
+  external_f_[k] = f;
   any_external_force_ = true;
 }
 
@@ -249,12 +252,13 @@ void System::set_wall_motion(std::size_t k, const Vec3& velocity, const Vec3& an
 std::size_t System::add_kinematic_group(const std::vector<std::size_t>& fixed_spheres) {
   const std::string field = fmt::format("kinematic_groups[{}]", groups_.size());
   KinematicGroup g;
-  for (std::size_t i : fixed_spheres) {
-    if (i >= x_.size()) throw InputError(field, fmt::format("particle {} must be < {}", i, x_.size()));
-    if (!fixed_[i]) throw InputError(field, fmt::format("particle {} must be a fixed sphere", i));
-    if (group_of_[i] >= 0) throw InputError(field, fmt::format("particle {} is already in group {}", i, group_of_[i]));
+  for (std::size_t id : fixed_spheres) {
+    if (id >= x_.size()) throw InputError(field, fmt::format("particle {} must be < {}", id, x_.size()));
+    const std::uint32_t i = slot_of_[id];
+    if (!fixed_[i]) throw InputError(field, fmt::format("particle {} must be a fixed sphere", id));
+    if (group_of_[i] >= 0) throw InputError(field, fmt::format("particle {} is already in group {}", id, group_of_[i]));
     group_of_[i] = static_cast<std::int32_t>(groups_.size());
-    g.members.push_back(static_cast<std::uint32_t>(i));
+    g.members.push_back(i);
   }
   groups_.push_back(std::move(g));
   list_valid_ = false;
@@ -418,6 +422,82 @@ Vec3 System::pair_vector(std::size_t p) const {
   return d;
 }
 
+void System::renumber_slots(const std::vector<std::uint32_t>& order) {
+  const std::size_t n = order.size();
+  ++reorders_;
+  std::vector<std::uint32_t> new_of(n);
+  for (std::size_t k = 0; k < n; ++k) new_of[order[k]] = static_cast<std::uint32_t>(k);
+  // Per-particle arrays hold `stride` entries a particle (per wall or mesh); lazily sized ones of
+  // another size are recomputed on use and left alone.
+  auto permute = [&](auto& v, std::size_t stride) {
+    if (stride == 0 || v.size() != n * stride) return;
+    std::remove_reference_t<decltype(v)> out(v.size());
+    for (std::size_t k = 0; k < n; ++k)
+      for (std::size_t c = 0; c < stride; ++c) out[k * stride + c] = std::move(v[order[k] * stride + c]);
+    v.swap(out);
+  };
+  const std::size_t nw = walls_.size(), nm = meshes_.size();
+  permute(x_, 1), permute(v_, 1), permute(w_, 1), permute(f_, 1), permute(t_, 1), permute(x_build_, 1);
+  permute(external_f_, 1), permute(radius_, 1), permute(mass_, 1), permute(inv_mass_, 1);
+  permute(inv_inertia_, 1), permute(material_, 1), permute(fixed_, 1), permute(group_of_, 1);
+  permute(body_of_, 1), permute(body_offset_, 1), permute(mesh_hist_, 1), permute(id_of_, 1);
+  permute(wall_hist_, nw), permute(wall_slot_, nw), permute(wall_active_, nw), permute(wall_jkr_len_, nw);
+  permute(mesh_slot_, nm), permute(mesh_jkr_len_, nm);
+  for (std::size_t k = 0; k < n; ++k) slot_of_[id_of_[k]] = static_cast<std::uint32_t>(k);
+  for (Body& b : bodies_) b.first = new_of[b.first];  // members stay contiguous and in order
+  for (KinematicGroup& g : groups_)
+    for (std::uint32_t& m : g.members) m = new_of[m];
+
+  // The old pair list in the new numbering (rows by the smaller slot, sorted), so that the build
+  // that follows carries every contact history over. A pair whose ends swap sees δ_t and the type C
+  // spring from the other side: both change sign, and the image shift turns round.
+  const std::size_t np = pair_j_.size();
+  std::vector<std::uint32_t> start(n + 1, 0), from(np);
+  std::vector<char> flip(np);
+  for (std::size_t p = 0; p < np; ++p) {
+    const std::uint32_t a = new_of[pair_i_[p]], b = new_of[pair_j_[p]];
+    flip[p] = a > b;
+    ++start[std::min(a, b) + 1];
+  }
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t p = 0; p < np; ++p)
+      from[fill[std::min(new_of[pair_i_[p]], new_of[pair_j_[p]])]++] = static_cast<std::uint32_t>(p);
+  }
+  auto other_end = [&](std::uint32_t p) { return std::max(new_of[pair_i_[p]], new_of[pair_j_[p]]); };
+  for (std::size_t i = 0; i < n; ++i)
+    std::sort(from.begin() + start[i], from.begin() + start[i + 1],
+              [&](std::uint32_t p, std::uint32_t q) { return other_end(p) < other_end(q); });
+  auto gather = [&](auto& v) {
+    if (v.size() != np) return;
+    std::remove_reference_t<decltype(v)> out(np);
+    for (std::size_t q = 0; q < np; ++q) out[q] = std::move(v[from[q]]);
+    v.swap(out);
+  };
+  std::vector<std::uint32_t> pi(np), pj(np);
+  for (std::size_t q = 0; q < np; ++q) {
+    const std::uint32_t p = from[q];
+    pi[q] = std::min(new_of[pair_i_[p]], new_of[pair_j_[p]]);
+    pj[q] = other_end(p);
+  }
+  gather(pair_shift_), gather(pair_cut2_), gather(pair_jkr_len_), gather(pair_hist_), gather(pair_spring_);
+  gather(pair_active_), gather(flip);
+  for (std::size_t q = 0; q < np; ++q) {
+    if (!flip[q]) continue;
+    pair_shift_[q] = static_cast<std::uint8_t>(26 - pair_shift_[q]);
+    if (q < pair_hist_.size()) {
+      pair_hist_[q].tangential = -pair_hist_[q].tangential;
+      pair_hist_[q].rolling = -pair_hist_[q].rolling;
+    }
+    if (q < pair_spring_.size()) pair_spring_[q] = -pair_spring_[q];
+  }
+  pair_i_.swap(pi);
+  pair_j_.swap(pj);
+  row_start_.swap(start);
+  pair_slot_.assign(np, PairSlot{Vec3::Zero(), Vec3::Zero()});
+}
+
 void System::rebuild_neighbours() {
   const std::size_t n = x_.size();
   ++rebuilds_;
@@ -482,6 +562,33 @@ void System::rebuild_neighbours() {
     std::copy(c.start.begin() + 1, c.start.end(), c.start.begin());
     c.start[ncell] = static_cast<std::uint32_t>(c.list.size());
   };
+  if (options_.reorder_interval > 0 && n >= options_.reorder_min_particles && rebuilds_ >= next_reorder_rebuild_) {
+    next_reorder_rebuild_ = rebuilds_ + static_cast<std::size_t>(options_.reorder_interval);
+    // Cell order (x fastest), a clump at the cell of the first of its members met in that order.
+    bin(all_cells_, false);
+    std::vector<std::uint32_t> order;
+    order.reserve(n);
+    std::vector<char> placed(bodies_.size(), 0);
+    for (const std::uint32_t i : all_cells_.list) {
+      const long b = body_of_[i];
+      if (b < 0) {
+        order.push_back(i);
+      } else if (!placed[b]) {
+        placed[b] = 1;
+        for (std::uint32_t k = bodies_[b].first; k < bodies_[b].first + bodies_[b].count; ++k) order.push_back(k);
+      }
+    }
+    bool identity = true;
+    for (std::size_t k = 0; k < n && identity; ++k) identity = order[k] == k;
+    if (!identity) {
+      renumber_slots(order);
+      for (std::size_t k = 0; k < n; ++k) {
+        const std::uint32_t c = cell_of[order[k]];
+        order[k] = c;  // reuse: the cells in the new slot order
+      }
+      cell_of.swap(order);
+    }
+  }
   bin(all_cells_, false);
   if (!groups_.empty()) bin(free_cells_, true);
   const CellList& all_cells = all_cells_;
@@ -942,7 +1049,7 @@ void System::report_instability() const {
     if (!x_[i].allFinite() || !v_[i].allFinite() || !w_[i].allFinite() || !f_[i].allFinite())
       throw InstabilityError(fmt::format(
           "instability: particle {} has a non-finite position, velocity or force {} (position ({:.6g}, {:.6g}, {:.6g}))",
-          i, when, x_build_[i][0], x_build_[i][1], x_build_[i][2]));
+          id_of_[i], when, x_build_[i][0], x_build_[i][1], x_build_[i][2]));
   const double lim = options_.max_overlap_fraction;
   for (std::size_t p = 0; p < pair_i_.size(); ++p) {
     const std::uint32_t i = pair_i_[p], j = pair_j_[p];
@@ -953,7 +1060,7 @@ void System::report_instability() const {
           "instability: particles {} and {} overlap by {:.3g} m = {:.3g} of the smaller radius "
           "(limit {}) near ({:.6g}, {:.6g}, {:.6g}) {}; reduce the time step or the impact speed, or "
           "raise max_overlap_fraction",
-          i, j, overlap, ratio, lim, x_[i][0], x_[i][1], x_[i][2], when));
+          id_of_[i], id_of_[j], overlap, ratio, lim, x_[i][0], x_[i][1], x_[i][2], when));
   }
   for (std::size_t i = 0; i < x_.size(); ++i)
     for (std::size_t k = 0; k < walls_.size(); ++k) {
@@ -962,7 +1069,7 @@ void System::report_instability() const {
         throw InstabilityError(fmt::format(
             "instability: particle {} overlaps wall {} by {:.3g} m = {:.3g} of its radius (limit {}) at "
             "({:.6g}, {:.6g}, {:.6g}) {}; reduce the time step or the impact speed",
-            i, k, overlap, overlap / radius_[i], lim, x_[i][0], x_[i][1], x_[i][2], when));
+            id_of_[i], k, overlap, overlap / radius_[i], lim, x_[i][0], x_[i][1], x_[i][2], when));
     }
   for (std::size_t i = 0; i < x_.size(); ++i)
     for (std::size_t k = 0; k < meshes_.size(); ++k)
@@ -971,7 +1078,7 @@ void System::report_instability() const {
           throw InstabilityError(fmt::format(
               "instability: particle {} overlaps mesh {} (triangle {}) by {:.3g} of its radius (limit {}) at "
               "({:.6g}, {:.6g}, {:.6g}) {}; reduce the time step or the impact speed",
-              i, k, mc.triangle, (radius_[i] - mc.distance) / radius_[i], lim, x_[i][0], x_[i][1], x_[i][2], when));
+              id_of_[i], k, mc.triangle, (radius_[i] - mc.distance) / radius_[i], lim, x_[i][0], x_[i][1], x_[i][2], when));
   throw InstabilityError("instability detected " + when);
 }
 
@@ -1010,19 +1117,19 @@ void System::check_no_overlaps() const {
       if (body_of_[i] >= 0 && body_of_[i] == body_of_[j]) continue;
       const double d = min_image(x_[i] - x_[j]).norm();
       if (d < radius_[i] + radius_[j])
-        throw InputError(fmt::format("particles[{}]", std::max(i, j)),
-                         fmt::format("overlaps particle {} by {:.3g} m in the initial state", std::min(i, j),
+        throw InputError(fmt::format("particles[{}]", std::max(id_of_[i], id_of_[j])),
+                         fmt::format("overlaps particle {} by {:.3g} m in the initial state", std::min(id_of_[i], id_of_[j]),
                                      radius_[i] + radius_[j] - d));
     }
     for (std::size_t k = 0; k < meshes_.size(); ++k)
       for (const MeshContact& mc : meshes_[k].mesh.sphere_contacts(x_[i], radius_[i]))
-        throw InputError(fmt::format("particles[{}]", i),
+        throw InputError(fmt::format("particles[{}]", id_of_[i]),
                          fmt::format("overlaps mesh {} (triangle {}) by {:.3g} m in the initial state", k, mc.triangle,
                                      radius_[i] - mc.distance));
     for (std::size_t k = 0; k < walls_.size(); ++k) {
       const double overlap = wall_overlap(i, walls_[k]);
       if (overlap > 0.0)
-        throw InputError(fmt::format("particles[{}]", i),
+        throw InputError(fmt::format("particles[{}]", id_of_[i]),
                          fmt::format("overlaps wall {} by {:.3g} m in the initial state", k, overlap));
     }
   }

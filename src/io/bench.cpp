@@ -33,7 +33,7 @@ double peak_rss_mb() {
   return u.ru_maxrss / 1024.0;
 }
 
-System make_bed(bool cohesive, int nx, int ny, int nz, bool shuffled) {
+System make_bed(bool cohesive, int nx, int ny, int nz, bool shuffled, bool reorder) {
   const Material powder{"powder", 3e7, 0.296, 1833};
   InteractionTable t({powder});
   PairParams p;
@@ -46,7 +46,9 @@ System make_bed(bool cohesive, int nx, int ny, int nz, bool shuffled) {
     p.rolling_friction = 0.32;
   }
   t.set_pair(0, 0, p);
-  System s(std::move(t));
+  SystemOptions so;
+  if (!reorder) so.reorder_interval = 0;
+  System s(std::move(t), so);
   s.add_wall(PlaneWall{Vec3::Zero(), Vec3::UnitZ(), 0});
   s.set_periodic(0, 0.0, nx * spacing);
   s.set_periodic(1, 0.0, ny * spacing);
@@ -70,7 +72,7 @@ System make_bed(bool cohesive, int nx, int ny, int nz, bool shuffled) {
 }
 
 void bench_bed(std::FILE* out, bool cohesive, const BedBenchOptions& o) {
-  System s = make_bed(cohesive, o.size, o.size, o.layers, o.shuffled);
+  System s = make_bed(cohesive, o.size, o.size, o.layers, o.shuffled, o.reorder);
   // Settling is not timed per thread count; it runs on the most threads asked for.
   omp_set_num_threads(*std::max_element(o.threads.begin(), o.threads.end()));
   const auto t0 = std::chrono::steady_clock::now();
@@ -84,8 +86,8 @@ void bench_bed(std::FILE* out, bool cohesive, const BedBenchOptions& o) {
   }
   const double settle_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string model = cohesive ? "JKR + type A rolling" : "Hertz-Mindlin      ";
-  fmt::print(out, "bed {}x{}x{} = {} spheres{}, {}: settled {} steps ({:.3g} s sim, {:.1f} s wall), KE {:.3g} J\n",
-             o.size, o.size, o.layers, s.size(), o.shuffled ? " added in random order" : "", model, settle_steps, s.time(), settle_s, s.kinetic_energy());
+  fmt::print(out, "bed {}x{}x{} = {} spheres{}{}, {}: settled {} steps ({:.3g} s sim, {:.1f} s wall), KE {:.3g} J\n",
+             o.size, o.size, o.layers, s.size(), o.shuffled ? " added in random order" : "", o.reorder ? "" : " (never reordered)", model, settle_steps, s.time(), settle_s, s.kinetic_energy());
   std::fflush(out);
   for (int threads : o.threads) {
     omp_set_num_threads(threads);

@@ -89,6 +89,12 @@ struct SystemOptions {
   double max_overlap_fraction = 0.1;      // δ/R_min beyond this is an instability
   double max_time_step_fraction = 1.0;    // Δt above this × Rayleigh time is refused
   int threads = 0;                        // 0: OpenMP default
+  // Every reorder_interval-th neighbour build (the first included) renumbers the particles' storage
+  // in cell order, clumps kept whole, so that neighbours in space are neighbours in memory; particle
+  // indices seen from outside never change. 0: never. Below reorder_min_particles everything fits
+  // in cache and the order does not matter.
+  int reorder_interval = 20;
+  std::size_t reorder_min_particles = 2048;
   // Drag of the surrounding air on every free sphere and clump (off by default: the lab tests
   // model the paper's EDEM runs, which have no air; closing the loop can switch it on).
   AirDrag air;
@@ -149,23 +155,25 @@ public:
   double time() const { return time_; }
   std::size_t size() const { return x_.size(); }
   const InteractionTable& interactions() const { return table_; }
-  const Vec3& position(std::size_t i) const { return x_[i]; }
-  const Vec3& velocity(std::size_t i) const { return v_[i]; }
-  const Vec3& angular_velocity(std::size_t i) const { return w_[i]; }
-  double radius(std::size_t i) const { return radius_[i]; }
-  double mass(std::size_t i) const { return mass_[i]; }
-  std::size_t material(std::size_t i) const { return material_[i]; }
+  // Particle i is the i-th added (add_sphere's return value), wherever its storage slot now is.
+  const Vec3& position(std::size_t i) const { return x_[slot_of_[i]]; }
+  const Vec3& velocity(std::size_t i) const { return v_[slot_of_[i]]; }
+  const Vec3& angular_velocity(std::size_t i) const { return w_[slot_of_[i]]; }
+  double radius(std::size_t i) const { return radius_[slot_of_[i]]; }
+  double mass(std::size_t i) const { return mass_[slot_of_[i]]; }
+  std::size_t material(std::size_t i) const { return material_[slot_of_[i]]; }
   // Contact force / torque on particle i from the last force evaluation [N], [N·m].
-  const Vec3& force(std::size_t i) const { return f_[i]; }
-  const Vec3& torque(std::size_t i) const { return t_[i]; }
+  const Vec3& force(std::size_t i) const { return f_[slot_of_[i]]; }
+  const Vec3& torque(std::size_t i) const { return t_[slot_of_[i]]; }
   // A fixed sphere's velocity decides whether it is integrated at all, so changing one rebuilds the
   // step's lists.
   void set_velocity(std::size_t i, const Vec3& v) {
-    v_[i] = v;
-    if (fixed_[i]) list_valid_ = false;
+    const std::uint32_t s = slot_of_[i];
+    v_[s] = v;
+    if (fixed_[s]) list_valid_ = false;
   }
-  void set_angular_velocity(std::size_t i, const Vec3& w) { w_[i] = w; }
-  bool is_fixed(std::size_t i) const { return fixed_[i] != 0; }
+  void set_angular_velocity(std::size_t i, const Vec3& w) { w_[slot_of_[i]] = w; }
+  bool is_fixed(std::size_t i) const { return fixed_[slot_of_[i]] != 0; }
   const PlaneWall& wall(std::size_t k) const { return walls_[k]; }
   std::size_t wall_count() const { return walls_.size(); }
   // Force exerted by the particles on wall k [N].
@@ -180,12 +188,12 @@ public:
   const Eigen::Quaterniond& body_orientation(std::size_t b) const { return bodies_[b].q; }
   double body_mass(std::size_t b) const { return bodies_[b].mass; }
   const Vec3& body_principal_inertia(std::size_t b) const { return bodies_[b].inertia; }
-  std::size_t body_first_member(std::size_t b) const { return bodies_[b].first; }
+  std::size_t body_first_member(std::size_t b) const { return bodies_[b].first_id; }
   std::size_t body_member_count(std::size_t b) const { return bodies_[b].count; }
   // Total contact force on body b from the last force evaluation [N] (gravity excluded).
   Vec3 body_force(std::size_t b) const;
   // −1 for a free sphere, else the body the particle belongs to.
-  long body_of(std::size_t i) const { return body_of_[i]; }
+  long body_of(std::size_t i) const { return body_of_[slot_of_[i]]; }
   void set_body_velocity(std::size_t b, const Vec3& v, const Vec3& angular_velocity);
   // Volume-equivalent diameter of clump b, (6V/π)^(1/3) [m] (what gas drag acts on).
   double body_equivalent_diameter(std::size_t b) const { return bodies_[b].drag_diameter; }
@@ -194,13 +202,15 @@ public:
   // held until changed [N]. Free spheres by particle index; clumps as a whole, at the centre of mass.
   void set_external_force(std::size_t i, const Vec3& f);
   void set_body_external_force(std::size_t b, const Vec3& f);
-  const Vec3& external_force(std::size_t i) const { return external_f_[i]; }
+  const Vec3& external_force(std::size_t i) const { return external_f_[slot_of_[i]]; }
   const Vec3& body_external_force(std::size_t b) const { return bodies_[b].external_force; }
   void clear_external_forces();
 
   // Active contacts (particle–particle + particle–wall) at the last force evaluation.
   std::size_t contact_count() const { return contact_count_; }
   std::size_t neighbour_rebuilds() const { return rebuilds_; }
+  // Times the storage was renumbered in cell order (SystemOptions::reorder_interval).
+  std::size_t reorders() const { return reorders_; }
 
   // Energies [J]. elastic_energy sums the Hertz normal springs (8/15·E*·√R*·δ^(5/2)) only.
   double kinetic_energy() const;
@@ -216,6 +226,9 @@ private:
   };
   Vec3 image_shift(std::uint8_t code) const;
   void rebuild_neighbours();
+  // Moves the particle in slot order[k] to slot k for every k (clump members contiguous), with
+  // every per-particle array and the old pair list, whose histories the next build carries over.
+  void renumber_slots(const std::vector<std::uint32_t>& order);
   void compute_forces();
   void validate_time_step() const;
   [[noreturn]] void report_instability() const;
@@ -224,7 +237,8 @@ private:
     Eigen::Quaterniond q;          // body (principal) frame → world
     Vec3 inertia;                  // principal moments [kg·m²]
     double mass = 0.0;
-    std::uint32_t first = 0, count = 0;
+    std::uint32_t first = 0, count = 0;  // member slots first .. first + count
+    std::uint32_t first_id = 0;          // the first member's particle index (its members' are contiguous too)
     bool rotation_locked = false;
     double drag_diameter = 0.0;    // volume-equivalent diameter [m], for air drag
     Vec3 external_force = Vec3::Zero();
@@ -257,7 +271,9 @@ private:
   bool forces_valid_ = false;
   bool list_valid_ = false;
 
-  // Particles (structure of arrays).
+  // Particles (structure of arrays), indexed by storage slot; slot_of_[particle index] and
+  // id_of_[slot] translate (the identity until the first reordering).
+  std::vector<std::uint32_t> slot_of_, id_of_;
   std::vector<Vec3> x_, v_, w_, f_, t_, x_build_, external_f_;
   bool any_external_force_ = false;  // external_f_ is all zero until set_external_force: the kicks skip it
   std::vector<double> radius_, mass_, inv_mass_, inv_inertia_;
@@ -324,6 +340,8 @@ private:
   bool plain_pairs_ = true;
   std::size_t contact_count_ = 0;
   std::size_t rebuilds_ = 0;
+  std::size_t reorders_ = 0;
+  std::size_t next_reorder_rebuild_ = 1;
   // Instability found during a parallel loop, reported afterwards.
   double worst_overlap_ratio_ = 0.0;
   bool non_finite_ = false;

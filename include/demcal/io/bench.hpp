@@ -19,6 +19,7 @@ struct BedBenchOptions {
   // Add the lattice's spheres in a random order (seeded), as a factory adds particles wherever they
   // fall: neighbours in space are then far apart in memory unless the kernel reorders them.
   bool shuffled = false;
+  bool reorder = true;  // the kernel's renumbering in cell order (SystemOptions::reorder_interval)
 };
 
 // InputError naming the option ("--steps", "--size", "--model", "--threads") and its range.
