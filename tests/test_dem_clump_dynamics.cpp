@@ -159,12 +159,46 @@ TEST_CASE("a disc wall holds what lies over it and lets the rest fall past its r
   CHECK_THROWS_AS(s.add_wall(bad), demcal::core::InputError);
 }
 
-TEST_CASE("clumps and periodic axes are refused together") {
+TEST_CASE("clumps meeting across a periodic seam collide as they do where there is no seam") {
+  // Two seeds closing at 0.2 m/s meet at the seam x = L: periodic over [0, L) the second starts a
+  // period back, at 0.6 mm, its left end outside the box; without the seam it starts at L + 0.6 mm.
+  // The collision must be the same.
   PairParams p;
-  System s = seed_on_plate(p);
-  s.add_clump(red_clover_seed_template(), ClumpSpec{});
-  CHECK_THROWS_AS(s.set_periodic(0, 0, 1), demcal::core::InputError);
+  p.restitution = 0.5;
+  p.static_friction = 0.5;
+  const double L = 8e-3;
+  auto run = [&](bool periodic) {
+    System s = seed_on_plate(p, Vec3::Zero());
+    if (periodic) s.set_periodic(0, 0.0, L);
+    ClumpSpec a, b;
+    a.position = Vec3(L - 1.5e-3, 0, 0);
+    a.velocity = Vec3(0.1, 0, 0);
+    b.position = Vec3((periodic ? 0.0 : L) + 0.6e-3, 0.3e-3, 0.1e-3);
+    b.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(30 * deg, Vec3::UnitZ()));
+    b.velocity = Vec3(-0.1, 0, 0);
+    s.add_clump(red_clover_seed_template(), a);
+    s.add_clump(red_clover_seed_template(), b);
+    s.check_no_overlaps();
+    s.set_time_step_fraction(0.2);
+    s.run(static_cast<long>(20e-3 / s.time_step()));
+    return s;
+  };
+  const System with_seam = run(true), without = run(false);
+  CHECK(without.body_velocity(0).x() < 0.0);  // they met and bounced
+  CHECK(without.body_angular_velocity(1).norm() > 1.0);  // obliquely: the seeds spin
+  for (std::size_t k = 0; k < 2; ++k) {
+    CHECK((with_seam.body_velocity(k) - without.body_velocity(k)).norm() < 1e-9);
+    CHECK((with_seam.body_angular_velocity(k) - without.body_angular_velocity(k)).norm() < 1e-6);
+    Vec3 d = with_seam.body_position(k) - without.body_position(k);
+    d.x() -= L * std::nearbyint(d.x() / L);
+    CHECK(d.norm() < 1e-12);
+    CHECK(with_seam.body_position(k).x() >= 0.0);  // wrapped into the box by the centre of mass
+    CHECK(with_seam.body_position(k).x() < L);
+  }
+  const Vec3 momentum = with_seam.body_mass(0) * with_seam.body_velocity(0) + with_seam.body_mass(1) * with_seam.body_velocity(1);
+  CHECK(momentum.norm() < 1e-12 * with_seam.body_mass(0) * 0.1);
   ClumpSpec bad;
   bad.material = 7;
+  System s = seed_on_plate(p);
   CHECK_THROWS_AS(s.add_clump(red_clover_seed_template(), bad), demcal::core::InputError);
 }

@@ -211,10 +211,10 @@ TEST_CASE("scene bodies: bad templates, clumps and meshes are InputErrors naming
   j["clumps"][1]["position"] = {0, 0.001, 0.005};  // into the seed
   CHECK(error_field(j) == "clumps[1]");
 
-  // Clumps are not wrapped across periodic boundaries.
+  // Clumps and periodic axes combine (a clump is wrapped whole).
   j = clump_scene();
   j["periodic"] = json::array({{{"axis", "x"}, {"lo", -0.05}, {"hi", 0.05}}});
-  CHECK(error_field(j) == "clumps[0]");
+  CHECK(error_field(j) == "");
 
   j = clump_scene();
   j["meshes"] = json::array({{{"stl", "no_such_file.stl"}, {"material", "steel"}}});

@@ -96,9 +96,6 @@ std::size_t System::add_clump(const ClumpTemplate& clump, const ClumpSpec& spec)
   if (!spec.position.allFinite() || !spec.velocity.allFinite() || !spec.angular_velocity.allFinite() ||
       !spec.orientation.coeffs().allFinite() || spec.orientation.norm() < 1e-12)
     throw InputError(field, "position, orientation and velocities must be finite (orientation non-zero)");
-  for (int a = 0; a < 3; ++a)
-    if (periodic_[a])
-      throw InputError(field, "clumps cannot be combined with periodic axes (members are not wrapped)");
   const double density_ratio = table_.material(spec.material).density / clump.density;
   Body b;
   b.x = spec.position;
@@ -367,7 +364,6 @@ std::size_t System::add_wall(const PlaneWall& w) {
 
 void System::set_periodic(int axis, double lo, double hi) {
   core::require_in_range("periodic.axis", static_cast<long long>(axis), 0LL, 2LL);
-  if (!bodies_.empty()) throw InputError("periodic", "clumps cannot be combined with periodic axes");
   if (!std::isfinite(lo) || !std::isfinite(hi) || hi <= lo)
     throw InputError("periodic", fmt::format("axis {}: need finite lo < hi, got [{}, {})", axis, lo, hi));
   periodic_[axis] = true;
@@ -501,12 +497,40 @@ void System::renumber_slots(const std::vector<std::uint32_t>& order) {
 void System::rebuild_neighbours() {
   const std::size_t n = x_.size();
   ++rebuilds_;
-  for (std::size_t i = 0; i < n; ++i)
-    for (int a = 0; a < 3; ++a)
-      if (periodic_[a]) {
-        const double len = box_hi_[a] - box_lo_[a];
-        x_[i][a] -= len * std::floor((x_[i][a] - box_lo_[a]) / len);
+  // Into the periodic box: a free sphere by its centre, a clump by its centre of mass with all its
+  // members, which may then lie outside the box by up to the clump's size. They are binned by
+  // their wrapped image, member_wrap periods away, and their pairs' image shifts count it.
+  std::vector<std::array<std::int8_t, 3>> member_wrap;
+  for (int a = 0; a < 3; ++a) {
+    if (!periodic_[a]) continue;
+    const double len = box_hi_[a] - box_lo_[a];
+    auto periods = [&](double x) { return std::floor((x - box_lo_[a]) / len); };
+    for (std::size_t i = 0; i < n; ++i)
+      if (body_of_[i] < 0) x_[i][a] -= len * periods(x_[i][a]);
+    for (Body& b : bodies_) {
+      const double shift = -len * periods(b.x[a]);
+      if (shift == 0.0) continue;
+      b.x[a] += shift;
+      for (std::uint32_t k = b.first; k < b.first + b.count; ++k) x_[k][a] += shift;
+    }
+    if (bodies_.empty()) continue;
+    member_wrap.resize(n, {0, 0, 0});
+    for (const Body& b : bodies_)
+      for (std::uint32_t k = b.first; k < b.first + b.count; ++k) {
+        const double m = periods(x_[k][a]);
+        if (std::abs(m) > 1.0)
+          throw InputError("periodic", fmt::format("axis {}: the period {} m is too short for clump {} (a member lies "
+                                                   "more than a period outside the box)", a, len, b.first_id));
+        member_wrap[k][a] = static_cast<std::int8_t>(m);
       }
+  }
+  // The position particle i is binned by (its image in the box).
+  auto binned = [&](std::size_t i) {
+    Vec3 p = x_[i];
+    if (!member_wrap.empty())
+      for (int a = 0; a < 3; ++a) p[a] -= member_wrap[i][a] * (box_hi_[a] - box_lo_[a]);
+    return p;
+  };
   double rmax = 0.0;
   for (double r : radius_) rmax = std::max(rmax, r);
   skin_ = options_.skin_fraction * rmax;
@@ -542,9 +566,10 @@ void System::rebuild_neighbours() {
   };
   const std::size_t ncell = static_cast<std::size_t>(nc[0]) * nc[1] * nc[2];
   std::vector<std::uint32_t> cell_of(n);
-  for (std::size_t i = 0; i < n; ++i)
-    cell_of[i] = static_cast<std::uint32_t>(
-        cell_coord(x_[i], 0) + nc[0] * (cell_coord(x_[i], 1) + nc[1] * cell_coord(x_[i], 2)));
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 p = binned(i);
+    cell_of[i] = static_cast<std::uint32_t>(cell_coord(p, 0) + nc[0] * (cell_coord(p, 1) + nc[1] * cell_coord(p, 2)));
+  }
   // Two cell lists: every particle, and those in no kinematic group. A group member's row needs only
   // partners outside groups, so a glued bed's rows scan the few moving bodies, not the bed. The
   // arrays are kept between rebuilds: an apparatus-sized grid has 10⁵–10⁶ cells, and allocating
@@ -582,6 +607,11 @@ void System::rebuild_neighbours() {
     for (std::size_t k = 0; k < n && identity; ++k) identity = order[k] == k;
     if (!identity) {
       renumber_slots(order);
+      if (!member_wrap.empty()) {
+        std::vector<std::array<std::int8_t, 3>> moved(n);
+        for (std::size_t k = 0; k < n; ++k) moved[k] = member_wrap[order[k]];
+        member_wrap.swap(moved);
+      }
       for (std::size_t k = 0; k < n; ++k) {
         const std::uint32_t c = cell_of[order[k]];
         order[k] = c;  // reuse: the cells in the new slot order
@@ -608,7 +638,8 @@ void System::rebuild_neighbours() {
   for (std::size_t i = 0; i < n; ++i) {
     row.clear();
     const CellList& cells = group_of_[i] >= 0 ? free_cells : all_cells;
-    const int ci[3] = {cell_coord(x_[i], 0), cell_coord(x_[i], 1), cell_coord(x_[i], 2)};
+    const Vec3 pi_box = binned(i);
+    const int ci[3] = {cell_coord(pi_box, 0), cell_coord(pi_box, 1), cell_coord(pi_box, 2)};
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
@@ -637,7 +668,18 @@ void System::rebuild_neighbours() {
             const PairConstants& k = table_.pair(material_[i], material_[j]);
             const double gap = -jkr::scaled_gap_min * jkr_length_of(k, effective_radius(radius_[i], radius_[j]));
             const double cut = rij + gap + skin_;
-            if ((x_[i] - x_[j] - shift).squaredNorm() < cut * cut) row.emplace_back(j, code);
+            if (member_wrap.empty()) {
+              if ((x_[i] - x_[j] - shift).squaredNorm() < cut * cut) row.emplace_back(j, code);
+              continue;
+            }
+            // x_i − x_j − (s + w_i − w_j)·period is the pair's vector for members wrapped w periods.
+            int t[3];
+            for (int a = 0; a < 3; ++a) t[a] = s[a] + member_wrap[i][a] - member_wrap[j][a];
+            if (std::abs(t[0]) > 1 || std::abs(t[1]) > 1 || std::abs(t[2]) > 1)
+              throw InputError("periodic", fmt::format("the period is too short for the clumps: particles {} and {} "
+                                                       "meet more than one period apart", id_of_[i], id_of_[j]));
+            const std::uint8_t code_ij = static_cast<std::uint8_t>((t[0] + 1) + 3 * (t[1] + 1) + 9 * (t[2] + 1));
+            if ((x_[i] - x_[j] - image_shift(code_ij)).squaredNorm() < cut * cut) row.emplace_back(j, code_ij);
           }
         }
     std::sort(row.begin(), row.end());

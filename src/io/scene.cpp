@@ -596,12 +596,6 @@ void validate(const SceneConfig& s) {
       throw InputError(f + ".hi", fmt::format("value {} must be finite and > lo ({})", p.hi, p.lo));
   }
 
-  // Members of a clump are not wrapped across a periodic boundary, so the System refuses the mix.
-  if (!s.clumps.empty() && !s.periodic.empty())
-    throw InputError("clumps[0]", fmt::format("clumps cannot be combined with periodic axes (periodic[0] makes {} "
-                                              "periodic); remove the periodic axes or use walls",
-                                              axis_names[s.periodic[0].axis]));
-
   require_finite("gravity", s.gravity);
   if (s.time_step.seconds.has_value() == s.time_step.rayleigh_fraction.has_value())
     throw InputError("time_step", "give exactly one of {\"seconds\": s} or {\"rayleigh_fraction\": f}");

@@ -107,7 +107,8 @@ public:
   // Validates radius, material and finiteness. Returns the particle index (stable).
   std::size_t add_sphere(const SphereSpec& s);
   // Adds the member spheres as particles (contiguous indices) and returns the body index. Members of
-  // one clump never interact with each other. Clumps cannot be combined with periodic axes.
+  // one clump never interact with each other. With periodic axes a clump is wrapped by its centre of
+  // mass, whole (its members may lie outside the box by up to its size).
   std::size_t add_clump(const ClumpTemplate& clump, const ClumpSpec& spec);
   std::size_t add_wall(const PlaneWall& w);
   std::size_t add_mesh(MeshWall m);
