@@ -61,6 +61,9 @@ demcal_module(core  DEPS Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json)
 target_include_directories(demcal_core PUBLIC ${PROJECT_BINARY_DIR}/generated)
 add_dependencies(demcal_core demcal_git_description)
 demcal_module(dem   DEPS demcal_core OpenMP::OpenMP_CXX)
+# The kernel never reads errno: without this every std::sqrt carries a compare and a branch to a
+# libm call that would set it, in the hottest loop. Values are unchanged (IEEE sqrt either way).
+target_compile_options(demcal_dem PRIVATE -fno-math-errno)
 demcal_module(lab   DEPS demcal_dem)
 demcal_module(stats DEPS demcal_core GSL::gsl)
 demcal_module(doe   DEPS demcal_stats)
