@@ -14,6 +14,8 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--steps", a->options.timed_steps, "steps timed per thread count")->capture_default_str();
   cmd->add_option("--size", a->options.size, "spheres across the periodic bed (25: 5000 spheres, 50: 20000)")
       ->capture_default_str();
+  cmd->add_option("--repeat", a->options.repeats, "timed runs per thread count (best and median printed)")
+      ->capture_default_str();
   cmd->add_flag("--shuffled", a->options.shuffled,
                "add the bed's spheres in random order (as a factory does), to time memory locality");
   cmd->add_flag("--no-reorder{false}", a->options.reorder,

@@ -91,26 +91,38 @@ void bench_bed(std::FILE* out, bool cohesive, const BedBenchOptions& o) {
   std::fflush(out);
   for (int threads : o.threads) {
     omp_set_num_threads(threads);
-    const std::size_t rebuilds0 = s.neighbour_rebuilds();
-    double contacts = 0;
-    const auto t1 = std::chrono::steady_clock::now();
-    const double cpu1 = process_cpu_s();
-    const long chunk = 100;
-    long timed = 0;
-    for (; timed < o.timed_steps; timed += chunk) {
-      s.run(chunk);
-      contacts += s.contact_count();
+    std::vector<double> rates;
+    for (int rep = 0; rep < o.repeats; ++rep) {
+      const std::size_t rebuilds0 = s.neighbour_rebuilds();
+      double contacts = 0;
+      const auto t1 = std::chrono::steady_clock::now();
+      const double cpu1 = process_cpu_s();
+      const long chunk = 100;
+      long timed = 0;
+      for (; timed < o.timed_steps; timed += chunk) {
+        s.run(chunk);
+        contacts += s.contact_count();
+      }
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+      const double cpu = process_cpu_s() - cpu1;
+      const double rate = static_cast<double>(s.size()) * timed / wall;
+      rates.push_back(rate);
+      fmt::print(out,
+                 "  {} | {} thread{} | {:6.2f} M particle-steps/s | {} steps in {:.2f} s | "
+                 "{:.2f} contacts/particle | {} rebuilds | peak RSS {:.0f} MB | CPU {:.2f} s ({:.2f} M per CPU-s)\n",
+                 model, threads, threads > 1 ? "s" : " ", rate / 1e6, timed, wall,
+                 2.0 * contacts / static_cast<double>(timed / chunk) / s.size(), s.neighbour_rebuilds() - rebuilds0,
+                 peak_rss_mb(), cpu, static_cast<double>(s.size()) * timed / cpu / 1e6);
+      std::fflush(out);
     }
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-    const double cpu = process_cpu_s() - cpu1;
-    const double rate = static_cast<double>(s.size()) * timed / wall;
-    fmt::print(out,
-               "  {} | {} thread{} | {:6.2f} M particle-steps/s | {} steps in {:.2f} s | "
-               "{:.2f} contacts/particle | {} rebuilds | peak RSS {:.0f} MB | CPU {:.2f} s ({:.2f} M per CPU-s)\n",
-               model, threads, threads > 1 ? "s" : " ", rate / 1e6, timed, wall,
-               2.0 * contacts / static_cast<double>(timed / chunk) / s.size(), s.neighbour_rebuilds() - rebuilds0,
-               peak_rss_mb(), cpu, static_cast<double>(s.size()) * timed / cpu / 1e6);
-    std::fflush(out);
+    if (rates.size() > 1) {
+      std::sort(rates.begin(), rates.end());
+      const std::size_t m = rates.size();
+      const double median = m % 2 ? rates[m / 2] : 0.5 * (rates[m / 2 - 1] + rates[m / 2]);
+      fmt::print(out, "  {} | {} thread{} | best {:.2f} M, median {:.2f} M, worst {:.2f} M particle-steps/s of {} runs\n",
+                 model, threads, threads > 1 ? "s" : " ", rates.back() / 1e6, median / 1e6, rates.front() / 1e6, m);
+      std::fflush(out);
+    }
   }
 }
 }  // namespace
@@ -126,6 +138,7 @@ void validate(const BedBenchOptions& o) {
     if (m != "jkr" && m != "hertz") throw InputError("--model", fmt::format("is '{}'; allowed: jkr, hertz, both", m));
   if (o.threads.empty()) throw InputError("--threads", "give at least one thread count");
   for (int t : o.threads) core::require_in_range("--threads", static_cast<long long>(t), 1LL, 1024LL);
+  core::require_in_range("--repeat", static_cast<long long>(o.repeats), 1LL, 1000LL);
 }
 
 void run_bed_bench(const BedBenchOptions& o, std::FILE* out) {

@@ -19,6 +19,9 @@ struct BedBenchOptions {
   // Add the lattice's spheres in a random order (seeded), as a factory adds particles wherever they
   // fall: neighbours in space are then far apart in memory unless the kernel reorders them.
   bool shuffled = false;
+  // Timed runs per thread count, one after another on the same bed; with more than one the best and
+  // the median are printed too (on a shared machine the best is the closest to an idle one).
+  int repeats = 1;
   bool reorder = true;  // the kernel's renumbering in cell order (SystemOptions::reorder_interval)
 };
 
