@@ -86,6 +86,29 @@ TEST_CASE("kinematic group: a sphere in a hollow of the bed rests at the Hertz h
   CHECK(std::abs(s.position(free).z() - z_expected) < 0.02 * delta);
   CHECK((s.position(free) - hollow).head<2>().norm() < 1e-3 * Rf);
   CHECK(s.velocity(free).norm() < 1e-6);
+
+  // The bed then slides sideways at 1 mm/s for 0.1 s: the sphere rides in its hollow. Only the bed
+  // spheres with a pair are placed at every step (the others when asked for), so this fails if those
+  // lag behind the group's motion between neighbour builds.
+  const Vec3 v(1e-3, 0, 0);
+  const std::size_t builds = s.neighbour_rebuilds();
+  s.set_group_motion(0, v, Vec3::Zero(), Vec3::Zero());
+  const long steps = 100 * std::lround(0.001 / s.time_step());
+  double worst_dz = 0.0;
+  for (long k = 0; k < steps; k += 100) {
+    s.run(100);
+    worst_dz = std::max(worst_dz, std::abs(s.position(free).z() - z_expected));
+  }
+  const double t = steps * s.time_step();
+  const Vec3 hollow_now = hollow + t * v;
+  MESSAGE(fmt::format("bed sliding 0.1 mm: {} neighbour builds, sphere {:.3g} Rf off the moved hollow, height off "
+                      "by up to {:.3g} overlaps",
+                      s.neighbour_rebuilds() - builds, (s.position(free) - hollow_now).head<2>().norm() / Rf,
+                      worst_dz / delta));
+  CHECK(s.neighbour_rebuilds() > builds);
+  CHECK((s.position(bed[4 * 9]) - (a - Vec3(4 * spacing, 0, 0) + t * v)).norm() < 1e-12);  // a far member, placed on demand
+  CHECK((s.position(free) - hollow_now).head<2>().norm() < 1e-2 * Rf);
+  CHECK(worst_dz < 2.0 * delta);  // the start at full speed rocks it by 0.8 δ; bed spheres lagging by a build throw it by 10⁵ δ
 }
 
 TEST_CASE("kinematic group: prescribed turn is exact, velocities are omega x r, other fixed spheres keep theirs") {

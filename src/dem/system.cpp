@@ -65,6 +65,7 @@ std::size_t System::add_sphere(const SphereSpec& s) {
   f_.push_back(Vec3::Zero());
   t_.push_back(Vec3::Zero());
   external_f_.push_back(Vec3::Zero());
+  group_ref_.push_back(Vec3::Zero());
   x_build_.push_back(s.position);
   radius_.push_back(s.radius);
   mass_.push_back(m);
@@ -257,6 +258,15 @@ std::size_t System::add_kinematic_group(const std::vector<std::size_t>& fixed_sp
     group_of_[i] = static_cast<std::int32_t>(groups_.size());
     g.members.push_back(i);
   }
+  sync_groups();
+  Vec3 centroid = Vec3::Zero();
+  for (std::uint32_t i : g.members) centroid += x_[i];
+  if (!g.members.empty()) centroid /= static_cast<double>(g.members.size());
+  g.origin = g.origin_built = centroid;
+  for (std::uint32_t i : g.members) {
+    group_ref_[i] = x_[i] - centroid;
+    g.extent = std::max(g.extent, group_ref_[i].norm());
+  }
   groups_.push_back(std::move(g));
   list_valid_ = false;
   return groups_.size() - 1;
@@ -264,12 +274,27 @@ std::size_t System::add_kinematic_group(const std::vector<std::size_t>& fixed_sp
 
 void System::set_group_motion(std::size_t k, const Vec3& velocity, const Vec3& angular_velocity, const Vec3& pivot) {
   if (k >= groups_.size()) throw InputError("kinematic_groups", fmt::format("index {} must be < {}", k, groups_.size()));
+  sync_groups();
   KinematicGroup& g = groups_[k];
   set_motion(g, fmt::format("kinematic_groups[{}]", k), velocity, angular_velocity, pivot);
   for (std::uint32_t i : g.members) {
     v_[i] = g.velocity + g.angular_velocity.cross(x_[i] - g.pivot);
     w_[i] = g.angular_velocity;
   }
+}
+
+void System::place_group_member(const KinematicGroup& g, std::uint32_t i) const {
+  x_[i] = g.origin + g.turned * group_ref_[i];
+  v_[i] = g.velocity + g.angular_velocity.cross(x_[i] - g.pivot);
+}
+
+void System::sync_groups() const {
+  for (KinematicGroup& g : groups_) {
+    if (!g.stale) continue;
+    for (std::uint32_t i : g.members) place_group_member(g, i);
+    g.stale = false;
+  }
+  groups_stale_ = false;
 }
 
 double System::move_groups(double dt) {
@@ -280,12 +305,13 @@ double System::move_groups(double dt) {
     const Eigen::Matrix3d turn = Eigen::AngleAxisd(wn * dt, wn > 0.0 ? Vec3(g.angular_velocity / wn) : Vec3::UnitZ())
                                      .toRotationMatrix();
     const Vec3 pivot = g.pivot + dt * g.velocity;
-    for (std::uint32_t i : g.members) {
-      x_[i] = pivot + turn * (x_[i] - g.pivot);
-      v_[i] = g.velocity + g.angular_velocity.cross(x_[i] - pivot);
-      max_disp2 = std::max(max_disp2, (x_[i] - x_build_[i]).squaredNorm());
-    }
+    g.origin = pivot + turn * (g.origin - g.pivot);
+    g.turned = turn * g.turned;
     g.pivot = pivot;
+    for (std::uint32_t i : g.near) place_group_member(g, i);
+    if (g.near.size() < g.members.size()) g.stale = groups_stale_ = true;
+    const double bound = (g.origin - g.origin_built).norm() + (g.turned - g.turned_built).norm() * g.extent;
+    max_disp2 = std::max(max_disp2, bound * bound);
   }
   return max_disp2;
 }
@@ -436,13 +462,15 @@ void System::renumber_slots(const std::vector<std::uint32_t>& order) {
   permute(x_, 1), permute(v_, 1), permute(w_, 1), permute(f_, 1), permute(t_, 1), permute(x_build_, 1);
   permute(external_f_, 1), permute(radius_, 1), permute(mass_, 1), permute(inv_mass_, 1);
   permute(inv_inertia_, 1), permute(material_, 1), permute(fixed_, 1), permute(group_of_, 1);
-  permute(body_of_, 1), permute(body_offset_, 1), permute(mesh_hist_, 1), permute(id_of_, 1);
+  permute(body_of_, 1), permute(body_offset_, 1), permute(mesh_hist_, 1), permute(id_of_, 1), permute(group_ref_, 1);
   permute(wall_hist_, nw), permute(wall_slot_, nw), permute(wall_active_, nw), permute(wall_jkr_len_, nw);
   permute(mesh_slot_, nm), permute(mesh_jkr_len_, nm);
   for (std::size_t k = 0; k < n; ++k) slot_of_[id_of_[k]] = static_cast<std::uint32_t>(k);
   for (Body& b : bodies_) b.first = new_of[b.first];  // members stay contiguous and in order
-  for (KinematicGroup& g : groups_)
+  for (KinematicGroup& g : groups_) {
     for (std::uint32_t& m : g.members) m = new_of[m];
+    g.near.clear();  // chosen anew by the build that follows
+  }
 
   // The old pair list in the new numbering (rows by the smaller slot, sorted), so that the build
   // that follows carries every contact history over. A pair whose ends swap sees δ_t and the type C
@@ -497,8 +525,10 @@ void System::renumber_slots(const std::vector<std::uint32_t>& order) {
 void System::rebuild_neighbours() {
   const std::size_t n = x_.size();
   ++rebuilds_;
+  sync_groups();
   // Into the periodic box: a free sphere by its centre, a clump by its centre of mass with all its
-  // members, which may then lie outside the box by up to the clump's size. They are binned by
+  // members, a kinematic group by its pose's origin with all its members (they then may lie outside
+  // the box by up to the clump's or group's size). They are binned by
   // their wrapped image, member_wrap periods away, and their pairs' image shifts count it.
   std::vector<std::array<std::int8_t, 3>> member_wrap;
   for (int a = 0; a < 3; ++a) {
@@ -506,23 +536,33 @@ void System::rebuild_neighbours() {
     const double len = box_hi_[a] - box_lo_[a];
     auto periods = [&](double x) { return std::floor((x - box_lo_[a]) / len); };
     for (std::size_t i = 0; i < n; ++i)
-      if (body_of_[i] < 0) x_[i][a] -= len * periods(x_[i][a]);
+      if (body_of_[i] < 0 && group_of_[i] < 0) x_[i][a] -= len * periods(x_[i][a]);
     for (Body& b : bodies_) {
       const double shift = -len * periods(b.x[a]);
       if (shift == 0.0) continue;
       b.x[a] += shift;
       for (std::uint32_t k = b.first; k < b.first + b.count; ++k) x_[k][a] += shift;
     }
-    if (bodies_.empty()) continue;
+    for (KinematicGroup& g : groups_) {  // a kinematic group likewise, by its pose's origin
+      const double shift = -len * periods(g.origin[a]);
+      if (shift == 0.0) continue;
+      g.origin[a] += shift;
+      g.pivot[a] += shift;
+      for (std::uint32_t k : g.members) x_[k][a] += shift;
+    }
+    if (bodies_.empty() && groups_.empty()) continue;
     member_wrap.resize(n, {0, 0, 0});
-    for (const Body& b : bodies_)
-      for (std::uint32_t k = b.first; k < b.first + b.count; ++k) {
-        const double m = periods(x_[k][a]);
-        if (std::abs(m) > 1.0)
-          throw InputError("periodic", fmt::format("axis {}: the period {} m is too short for clump {} (a member lies "
-                                                   "more than a period outside the box)", a, len, b.first_id));
-        member_wrap[k][a] = static_cast<std::int8_t>(m);
-      }
+    auto count_periods = [&](std::uint32_t k, const char* kind, std::size_t index) {
+      const double m = periods(x_[k][a]);
+      if (std::abs(m) > 1.0)
+        throw InputError("periodic", fmt::format("axis {}: the period {} m is too short for {} {} (a member lies more "
+                                                 "than a period outside the box)", a, len, kind, index));
+      member_wrap[k][a] = static_cast<std::int8_t>(m);
+    };
+    for (std::size_t c = 0; c < bodies_.size(); ++c)
+      for (std::uint32_t k = bodies_[c].first; k < bodies_[c].first + bodies_[c].count; ++k) count_periods(k, "clump", c);
+    for (std::size_t q = 0; q < groups_.size(); ++q)
+      for (std::uint32_t k : groups_[q].members) count_periods(k, "kinematic group", q);
   }
   // The position particle i is binned by (its image in the box).
   auto binned = [&](std::size_t i) {
@@ -623,6 +663,32 @@ void System::rebuild_neighbours() {
   if (!groups_.empty()) bin(free_cells_, true);
   const CellList& all_cells = all_cells_;
   const CellList& free_cells = groups_.empty() ? all_cells_ : free_cells_;
+  // Cells with a particle outside every group in or next to them: a group member anywhere else has
+  // no partner, and its row is not scanned (a glued bed of 10⁵–10⁶ spheres under one seed would
+  // otherwise scan 27 cells per sphere at every build).
+  if (!groups_.empty()) {
+    near_free_.assign(ncell, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (group_of_[i] >= 0) continue;
+      const std::uint32_t c0 = cell_of[i];
+      const int ci[3] = {static_cast<int>(c0 % nc[0]), static_cast<int>((c0 / nc[0]) % nc[1]),
+                         static_cast<int>(c0 / (static_cast<std::size_t>(nc[0]) * nc[1]))};
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int d[3] = {dx, dy, dz};
+            int c[3];
+            bool skip = false;
+            for (int a = 0; a < 3 && !skip; ++a) {
+              c[a] = ci[a] + d[a];
+              if (c[a] >= 0 && c[a] < nc[a]) continue;
+              if (periodic_[a]) c[a] = (c[a] + nc[a]) % nc[a];
+              else skip = true;
+            }
+            if (!skip) near_free_[c[0] + nc[0] * (c[1] + static_cast<std::size_t>(nc[1]) * c[2])] = 1;
+          }
+    }
+  }
 
   // New list; history carried over by merging sorted rows of the old list.
   std::vector<std::uint32_t> row_start(n + 1, 0), pi, pj;
@@ -637,6 +703,10 @@ void System::rebuild_neighbours() {
   const std::size_t n_old = row_start_.empty() ? 0 : row_start_.size() - 1;
   for (std::size_t i = 0; i < n; ++i) {
     row.clear();
+    if (group_of_[i] >= 0 && !near_free_[cell_of[i]]) {
+      row_start[i + 1] = static_cast<std::uint32_t>(pi.size());
+      continue;
+    }
     const CellList& cells = group_of_[i] >= 0 ? free_cells : all_cells;
     const Vec3 pi_box = binned(i);
     const int ci[3] = {cell_coord(pi_box, 0), cell_coord(pi_box, 1), cell_coord(pi_box, 2)};
@@ -735,6 +805,13 @@ void System::rebuild_neighbours() {
       t_[i].setZero();
     }
   }
+  for (KinematicGroup& g : groups_) {
+    g.near.clear();
+    g.origin_built = g.origin;
+    g.turned_built = g.turned;
+  }
+  for (const std::uint32_t i : force_rows_)
+    if (group_of_[i] >= 0) groups_[group_of_[i]].near.push_back(i);
   x_build_ = x_;
   list_valid_ = true;
 }
@@ -1085,6 +1162,7 @@ void System::step() {
 }
 
 void System::report_instability() const {
+  sync_if_stale();
   const std::string when = fmt::format("at t = {:.6g} s (time step {:.3g} s, Rayleigh time {:.3g} s)",
                                        time_, dt_, rayleigh_time());
   for (std::size_t i = 0; i < x_.size(); ++i)
@@ -1125,6 +1203,7 @@ void System::report_instability() const {
 }
 
 void System::check_no_overlaps() const {
+  sync_if_stale();
   const std::size_t n = x_.size();
   auto min_image = [&](Vec3 d) {
     for (int a = 0; a < 3; ++a)
@@ -1184,6 +1263,7 @@ Vec3 System::wall_force(std::size_t k) const {
 }
 
 double System::kinetic_energy() const {
+  sync_if_stale();
   double e = 0.0;
   for (std::size_t i = 0; i < x_.size(); ++i)
     if (body_of_[i] < 0) e += 0.5 * mass_[i] * v_[i].squaredNorm();
@@ -1200,6 +1280,7 @@ double System::rotational_energy() const {
 }
 
 double System::gravitational_energy() const {
+  sync_if_stale();
   double e = 0.0;
   for (std::size_t i = 0; i < x_.size(); ++i)
     if (body_of_[i] < 0) e -= mass_[i] * options_.gravity.dot(x_[i]);
@@ -1208,6 +1289,7 @@ double System::gravitational_energy() const {
 }
 
 double System::elastic_energy() const {
+  sync_if_stale();
   auto hertz = [](const PairConstants& k, double r_eff, double overlap) {
     return overlap > 0.0 && k.params.normal == NormalModel::hertz
                ? 8.0 / 15.0 * k.e_star * std::sqrt(r_eff) * std::pow(overlap, 2.5)
@@ -1226,6 +1308,7 @@ double System::elastic_energy() const {
 }
 
 Vec3 System::momentum() const {
+  sync_if_stale();
   Vec3 p = Vec3::Zero();
   for (std::size_t i = 0; i < x_.size(); ++i)
     if (body_of_[i] < 0) p += mass_[i] * v_[i];
@@ -1234,6 +1317,7 @@ Vec3 System::momentum() const {
 }
 
 Vec3 System::angular_momentum() const {
+  sync_if_stale();
   Vec3 l = Vec3::Zero();
   for (std::size_t i = 0; i < x_.size(); ++i) {
     if (body_of_[i] >= 0) continue;

@@ -157,8 +157,16 @@ public:
   std::size_t size() const { return x_.size(); }
   const InteractionTable& interactions() const { return table_; }
   // Particle i is the i-th added (add_sphere's return value), wherever its storage slot now is.
-  const Vec3& position(std::size_t i) const { return x_[slot_of_[i]]; }
-  const Vec3& velocity(std::size_t i) const { return v_[slot_of_[i]]; }
+  const Vec3& position(std::size_t i) const {
+    const std::uint32_t s = slot_of_[i];
+    if (groups_stale_) place_if_stale(s);
+    return x_[s];
+  }
+  const Vec3& velocity(std::size_t i) const {
+    const std::uint32_t s = slot_of_[i];
+    if (groups_stale_) place_if_stale(s);
+    return v_[s];
+  }
   const Vec3& angular_velocity(std::size_t i) const { return w_[slot_of_[i]]; }
   double radius(std::size_t i) const { return radius_[slot_of_[i]]; }
   double mass(std::size_t i) const { return mass_[slot_of_[i]]; }
@@ -251,13 +259,33 @@ private:
   Vec3 sphere_drag(std::size_t i) const;  // air drag on free sphere i [N]; zero without air
   // v += Δt/2·(F/m + g), ω += Δt/2·T/I for free sphere i (both half-kicks of velocity Verlet).
   void half_kick(std::size_t i, double half, const Vec3& g);
+  // A group's pose: member k sits at origin + turned·r_k, r_k its offset from the group's centroid at
+  // creation (group_ref_). Only the members with a pair (near) are placed at every step; the others
+  // when something asks for them (sync_groups), since a glued bed of thousands of spheres under one
+  // seed would otherwise cost thousands of placements a step for a handful of contacts.
   struct KinematicGroup {
-    std::vector<std::uint32_t> members;
+    std::vector<std::uint32_t> members, near;
     Vec3 velocity = Vec3::Zero(), angular_velocity = Vec3::Zero(), pivot = Vec3::Zero();
+    Vec3 origin = Vec3::Zero(), origin_built = Vec3::Zero();
+    Eigen::Matrix3d turned = Eigen::Matrix3d::Identity(), turned_built = Eigen::Matrix3d::Identity();
+    double extent = 0.0;  // largest |r_k| [m]
+    bool stale = false;   // members outside `near` lag behind the pose
   };
-  // Moves group members rigidly by one step; returns the largest squared displacement since the last
-  // neighbour build.
+  // Moves the groups rigidly by one step; returns a bound on the largest squared displacement of a
+  // member since the last neighbour build, |Δorigin| + ‖Δturned‖_F·extent.
   double move_groups(double dt);
+  void place_group_member(const KinematicGroup& g, std::uint32_t i) const;
+  // Places every member that lags behind its group's pose (const: the positions asked for are the
+  // ones the pose already defines).
+  void sync_groups() const;
+  void sync_if_stale() const {
+    if (groups_stale_) sync_groups();
+  }
+  // One member of a lagging group, when asked for (a placement is idempotent under a pose).
+  void place_if_stale(std::uint32_t s) const {
+    const std::int32_t g = group_of_[s];
+    if (g >= 0 && groups_[g].stale) place_group_member(groups_[g], s);
+  }
   template <class Wall>
   void set_motion(Wall& w, const std::string& field, const Vec3& velocity, const Vec3& angular_velocity, const Vec3& pivot);
   // Overlap of particle i with wall k (−∞ if outside a disc wall's radius).
@@ -275,12 +303,16 @@ private:
   // Particles (structure of arrays), indexed by storage slot; slot_of_[particle index] and
   // id_of_[slot] translate (the identity until the first reordering).
   std::vector<std::uint32_t> slot_of_, id_of_;
-  std::vector<Vec3> x_, v_, w_, f_, t_, x_build_, external_f_;
+  // x_ and v_ are mutable for sync_groups only (kinematic-group members placed on demand).
+  mutable std::vector<Vec3> x_, v_;
+  std::vector<Vec3> w_, f_, t_, x_build_, external_f_;
+  std::vector<Vec3> group_ref_;  // a group member's offset r_k in its group's frame; zero otherwise
   bool any_external_force_ = false;  // external_f_ is all zero until set_external_force: the kicks skip it
   std::vector<double> radius_, mass_, inv_mass_, inv_inertia_;
   std::vector<std::uint32_t> material_;
   std::vector<char> fixed_;
-  std::vector<KinematicGroup> groups_;
+  mutable std::vector<KinematicGroup> groups_;
+  mutable bool groups_stale_ = false;
   std::vector<std::int32_t> group_of_;  // −1: in no group
   // Built with the neighbour list, so that a large glued bed costs nothing per step where no moving
   // body is near it: moving_ are the particles integrated by velocity (free spheres, clump members,
@@ -291,6 +323,7 @@ private:
     std::vector<std::uint32_t> start, list;
   };
   CellList all_cells_, free_cells_;  // scratch of rebuild_neighbours, kept for its capacity
+  std::vector<char> near_free_;      // per cell: a particle outside every group in or next to it
 
   // Clumps: member offsets in the body frame; body_of_ is −1 for free spheres.
   std::vector<Body> bodies_;
