@@ -168,3 +168,54 @@ TEST_CASE("kinematic group: bad members are errors naming the group") {
   CHECK_THROWS_AS(s.set_group_motion(3, Vec3::Zero(), Vec3::Zero(), Vec3::Zero()), InputError);
   CHECK_THROWS_AS(s.set_group_motion(0, Vec3(NAN, 0, 0), Vec3::Zero(), Vec3::Zero()), InputError);
 }
+
+TEST_CASE("kinematic group: a bed sliding across a periodic seam carries a sphere as it does without the seam") {
+  // The bed of add_bed, its centre 1.5 mm short of x = L/2, slides 2 mm at 5 mm/s with a sphere in a
+  // hollow. Periodic in x over [−L/2, L/2) the bed is wrapped where it crosses and the sphere crosses
+  // the seam; without periodic axes nothing is wrapped. The sphere must move the same.
+  const double L = 14e-3, spacing = 2.0 * Rb;
+  auto run = [&](bool periodic) {
+    System s = make_system(0.0);
+    if (periodic) s.set_periodic(0, -0.5 * L, 0.5 * L);
+    auto wrapped = [&](Vec3 p) {
+      if (periodic) p.x() -= L * std::floor((p.x() + 0.5 * L) / L);
+      return p;
+    };
+    std::vector<Vec3> sites;
+    for (int k = 0; k < 9; ++k)
+      for (int q = 0; q < 9; ++q)
+        sites.emplace_back(0.5 * L - 1.5e-3 + (q + 0.5 * (k % 2) - 4) * spacing, (k - 4) * spacing * std::sqrt(3.0) / 2, Rb);
+    std::vector<std::size_t> bed;
+    for (const Vec3& x : sites) {
+      SphereSpec b;
+      b.position = wrapped(x);
+      b.radius = Rb;
+      b.fixed = true;
+      bed.push_back(s.add_sphere(b));
+    }
+    s.add_kinematic_group(bed);
+    const Vec3 hollow = (sites[4 * 9 + 4] + sites[4 * 9 + 5] + sites[5 * 9 + 4]) / 3.0;
+    const double s_h = (sites[4 * 9 + 4] - hollow).norm();
+    SphereSpec f;
+    f.radius = Rf;
+    f.position = wrapped(hollow + Vec3(0, 0, std::sqrt((Rb + Rf) * (Rb + Rf) - s_h * s_h) - 1e-8));
+    s.add_sphere(f);
+    s.set_time_step(2e-6);
+    s.run(20000);  // settle
+    s.set_group_motion(0, Vec3(5e-3, 0, 0), Vec3::Zero(), Vec3::Zero());
+    s.run(200000);  // 0.4 s: 2 mm
+    return s;
+  };
+  const System with_seam = run(true), without = run(false);
+  const std::size_t free = with_seam.size() - 1;
+  Vec3 off = with_seam.position(free) - without.position(free);
+  off.x() -= L * std::nearbyint(off.x() / L);
+  MESSAGE(fmt::format("sphere at x {:.4g} mm (seam) / {:.4g} mm (none), {:.3g} m apart; {} contacts",
+                      with_seam.position(free).x() * 1e3, without.position(free).x() * 1e3, off.norm(),
+                      with_seam.contact_count()));
+  CHECK(without.position(free).x() > 0.5 * L);       // carried over x = L/2 ...
+  CHECK(with_seam.position(free).x() < 0.0);         // ... where the periodic run wraps it
+  CHECK(with_seam.contact_count() == 3);             // still in its hollow
+  CHECK(off.norm() < 1e-12);
+  CHECK((with_seam.velocity(free) - without.velocity(free)).norm() < 1e-9);
+}
