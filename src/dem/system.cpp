@@ -22,6 +22,16 @@ double jkr_length_of(const PairConstants& k, double r_eff) {
              : 0.0;
 }
 constexpr std::uint8_t no_shift = 13;  // code of (0,0,0) in (sx+1) + 3(sy+1) + 9(sz+1)
+// The image code of periodic shifts s ∈ {−1, 0, 1}³ (System::image_shift turns it back into a vector).
+std::uint8_t image_code(const int s[3]) {
+  return static_cast<std::uint8_t>((s[0] + 1) + 3 * (s[1] + 1) + 9 * (s[2] + 1));
+}
+// Velocity of the point x of something moving rigidly like a PlaneWall (a wall, a mesh, a kinematic
+// group): v + ω × (x − pivot) [m/s].
+template <class Rigid>
+Vec3 rigid_velocity(const Rigid& r, const Vec3& x) {
+  return r.velocity + r.angular_velocity.cross(x - r.pivot);
+}
 // Below this many particles a parallel region costs more than it saves (results are identical).
 constexpr std::size_t parallel_threshold = 256;
 }
@@ -278,14 +288,14 @@ void System::set_group_motion(std::size_t k, const Vec3& velocity, const Vec3& a
   KinematicGroup& g = groups_[k];
   set_motion(g, fmt::format("kinematic_groups[{}]", k), velocity, angular_velocity, pivot);
   for (std::uint32_t i : g.members) {
-    v_[i] = g.velocity + g.angular_velocity.cross(x_[i] - g.pivot);
+    v_[i] = rigid_velocity(g, x_[i]);
     w_[i] = g.angular_velocity;
   }
 }
 
 void System::place_group_member(const KinematicGroup& g, std::uint32_t i) const {
   x_[i] = g.origin + g.turned * group_ref_[i];
-  v_[i] = g.velocity + g.angular_velocity.cross(x_[i] - g.pivot);
+  v_[i] = rigid_velocity(g, x_[i]);
 }
 
 void System::sync_groups() const {
@@ -472,54 +482,44 @@ void System::renumber_slots(const std::vector<std::uint32_t>& order) {
     g.near.clear();  // chosen anew by the build that follows
   }
 
-  // The old pair list in the new numbering (rows by the smaller slot, sorted), so that the build
-  // that follows carries every contact history over. A pair whose ends swap sees δ_t and the type C
-  // spring from the other side: both change sign, and the image shift turns round.
+  // The old pair list in the new numbering, as far as the build that follows reads it to carry the
+  // contact histories over: rows by the smaller slot, sorted by the other end (row_start_, pair_j_),
+  // with pair_active_ and the histories. A pair whose ends swap sees δ_t and the type C spring from
+  // the other side: both change sign. The rest of the list is rebuilt from scratch and is cleared.
   const std::size_t np = pair_j_.size();
-  std::vector<std::uint32_t> start(n + 1, 0), from(np);
-  std::vector<char> flip(np);
-  for (std::size_t p = 0; p < np; ++p) {
-    const std::uint32_t a = new_of[pair_i_[p]], b = new_of[pair_j_[p]];
-    flip[p] = a > b;
-    ++start[std::min(a, b) + 1];
-  }
+  auto low_end = [&](std::uint32_t p) { return std::min(new_of[pair_i_[p]], new_of[pair_j_[p]]); };
+  auto high_end = [&](std::uint32_t p) { return std::max(new_of[pair_i_[p]], new_of[pair_j_[p]]); };
+  std::vector<std::uint32_t> start(n + 1, 0), from(np), pj(np);
+  for (std::uint32_t p = 0; p < np; ++p) ++start[low_end(p) + 1];
   std::partial_sum(start.begin(), start.end(), start.begin());
   {
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-    for (std::size_t p = 0; p < np; ++p)
-      from[fill[std::min(new_of[pair_i_[p]], new_of[pair_j_[p]])]++] = static_cast<std::uint32_t>(p);
+    for (std::uint32_t p = 0; p < np; ++p) from[fill[low_end(p)]++] = p;
   }
-  auto other_end = [&](std::uint32_t p) { return std::max(new_of[pair_i_[p]], new_of[pair_j_[p]]); };
   for (std::size_t i = 0; i < n; ++i)
     std::sort(from.begin() + start[i], from.begin() + start[i + 1],
-              [&](std::uint32_t p, std::uint32_t q) { return other_end(p) < other_end(q); });
+              [&](std::uint32_t p, std::uint32_t q) { return high_end(p) < high_end(q); });
+  for (std::size_t q = 0; q < np; ++q) pj[q] = high_end(from[q]);
   auto gather = [&](auto& v) {
     if (v.size() != np) return;
     std::remove_reference_t<decltype(v)> out(np);
     for (std::size_t q = 0; q < np; ++q) out[q] = std::move(v[from[q]]);
     v.swap(out);
   };
-  std::vector<std::uint32_t> pi(np), pj(np);
-  for (std::size_t q = 0; q < np; ++q) {
-    const std::uint32_t p = from[q];
-    pi[q] = std::min(new_of[pair_i_[p]], new_of[pair_j_[p]]);
-    pj[q] = other_end(p);
-  }
-  gather(pair_shift_), gather(pair_cut2_), gather(pair_jkr_len_), gather(pair_hist_), gather(pair_spring_);
-  gather(pair_active_), gather(flip);
+  std::vector<char> flip(np);
+  for (std::uint32_t p = 0; p < np; ++p) flip[p] = new_of[pair_i_[p]] > new_of[pair_j_[p]];
+  gather(pair_hist_), gather(pair_spring_), gather(pair_active_), gather(flip);
   for (std::size_t q = 0; q < np; ++q) {
     if (!flip[q]) continue;
-    pair_shift_[q] = static_cast<std::uint8_t>(26 - pair_shift_[q]);
     if (q < pair_hist_.size()) {
       pair_hist_[q].tangential = -pair_hist_[q].tangential;
       pair_hist_[q].rolling = -pair_hist_[q].rolling;
     }
     if (q < pair_spring_.size()) pair_spring_[q] = -pair_spring_[q];
   }
-  pair_i_.swap(pi);
   pair_j_.swap(pj);
   row_start_.swap(start);
-  pair_slot_.assign(np, PairSlot{Vec3::Zero(), Vec3::Zero()});
+  pair_i_.clear(), pair_shift_.clear(), pair_cut2_.clear(), pair_jkr_len_.clear(), pair_slot_.clear();
 }
 
 void System::rebuild_neighbours() {
@@ -605,6 +605,28 @@ void System::rebuild_neighbours() {
     return std::clamp(static_cast<int>((p[a] - lo[a]) / cell[a]), 0, nc[a] - 1);
   };
   const std::size_t ncell = static_cast<std::size_t>(nc[0]) * nc[1] * nc[2];
+  // visit(cell index, s) for each of the 27 cells around cell c0 (fewer at a non-periodic edge),
+  // s the periodic shift of that cell's image per axis.
+  auto for_each_neighbour_cell = [&](std::uint32_t c0, auto&& visit) {
+    const int ci[3] = {static_cast<int>(c0 % nc[0]), static_cast<int>((c0 / nc[0]) % nc[1]),
+                       static_cast<int>(c0 / (static_cast<std::size_t>(nc[0]) * nc[1]))};
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int d[3] = {dx, dy, dz};
+          int c[3], s[3];
+          bool skip = false;
+          for (int a = 0; a < 3 && !skip; ++a) {
+            c[a] = ci[a] + d[a];
+            s[a] = 0;
+            if (c[a] >= 0 && c[a] < nc[a]) continue;
+            if (!periodic_[a]) skip = true;
+            s[a] = c[a] < 0 ? -1 : 1;
+            c[a] -= s[a] * nc[a];
+          }
+          if (!skip) visit(c[0] + nc[0] * (c[1] + static_cast<std::size_t>(nc[1]) * c[2]), s);
+        }
+  };
   std::vector<std::uint32_t> cell_of(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 p = binned(i);
@@ -668,26 +690,8 @@ void System::rebuild_neighbours() {
   // otherwise scan 27 cells per sphere at every build).
   if (!groups_.empty()) {
     near_free_.assign(ncell, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (group_of_[i] >= 0) continue;
-      const std::uint32_t c0 = cell_of[i];
-      const int ci[3] = {static_cast<int>(c0 % nc[0]), static_cast<int>((c0 / nc[0]) % nc[1]),
-                         static_cast<int>(c0 / (static_cast<std::size_t>(nc[0]) * nc[1]))};
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int d[3] = {dx, dy, dz};
-            int c[3];
-            bool skip = false;
-            for (int a = 0; a < 3 && !skip; ++a) {
-              c[a] = ci[a] + d[a];
-              if (c[a] >= 0 && c[a] < nc[a]) continue;
-              if (periodic_[a]) c[a] = (c[a] + nc[a]) % nc[a];
-              else skip = true;
-            }
-            if (!skip) near_free_[c[0] + nc[0] * (c[1] + static_cast<std::size_t>(nc[1]) * c[2])] = 1;
-          }
-    }
+    for (std::size_t i = 0; i < n; ++i)
+      if (group_of_[i] < 0) for_each_neighbour_cell(cell_of[i], [&](std::size_t cc, const int*) { near_free_[cc] = 1; });
   }
 
   // New list; history carried over by merging sorted rows of the old list.
@@ -698,7 +702,7 @@ void System::rebuild_neighbours() {
   std::vector<Vec3> psp;
   std::vector<char> pa;
   const bool plain = plain_pairs_;
-  pi.reserve(pair_i_.size() + n);
+  pi.reserve(pair_j_.size() + n);
   std::vector<std::pair<std::uint32_t, std::uint8_t>> row;
   const std::size_t n_old = row_start_.empty() ? 0 : row_start_.size() - 1;
   for (std::size_t i = 0; i < n; ++i) {
@@ -708,28 +712,9 @@ void System::rebuild_neighbours() {
       continue;
     }
     const CellList& cells = group_of_[i] >= 0 ? free_cells : all_cells;
-    const Vec3 pi_box = binned(i);
-    const int ci[3] = {cell_coord(pi_box, 0), cell_coord(pi_box, 1), cell_coord(pi_box, 2)};
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int d[3] = {dx, dy, dz};
-          int c[3], s[3];
-          bool skip = false;
-          for (int a = 0; a < 3; ++a) {
-            c[a] = ci[a] + d[a];
-            s[a] = 0;
-            if (c[a] < 0 || c[a] >= nc[a]) {
-              if (!periodic_[a]) { skip = true; break; }
-              s[a] = c[a] < 0 ? -1 : 1;
-              c[a] -= s[a] * nc[a];
-            }
-            if (nc[a] == 1 && d[a] != 0 && !periodic_[a]) { skip = true; break; }
-          }
-          if (skip) continue;
-          const std::uint8_t code = static_cast<std::uint8_t>((s[0] + 1) + 3 * (s[1] + 1) + 9 * (s[2] + 1));
+    for_each_neighbour_cell(cell_of[i], [&](std::size_t cc, const int* s) {
+          const std::uint8_t code = image_code(s);
           const Vec3 shift = image_shift(code);
-          const std::size_t cc = c[0] + nc[0] * (c[1] + static_cast<std::size_t>(nc[1]) * c[2]);
           for (std::uint32_t q = cells.start[cc]; q < cells.start[cc + 1]; ++q) {
             const std::uint32_t j = cells.list[q];
             if (j <= i) continue;
@@ -748,10 +733,10 @@ void System::rebuild_neighbours() {
             if (std::abs(t[0]) > 1 || std::abs(t[1]) > 1 || std::abs(t[2]) > 1)
               throw InputError("periodic", fmt::format("the period is too short for the clumps: particles {} and {} "
                                                        "meet more than one period apart", id_of_[i], id_of_[j]));
-            const std::uint8_t code_ij = static_cast<std::uint8_t>((t[0] + 1) + 3 * (t[1] + 1) + 9 * (t[2] + 1));
+            const std::uint8_t code_ij = image_code(t);
             if ((x_[i] - x_[j] - image_shift(code_ij)).squaredNorm() < cut * cut) row.emplace_back(j, code_ij);
           }
-        }
+        });
     std::sort(row.begin(), row.end());
     std::size_t q_old = i < n_old ? row_start_[i] : 0, q_end = i < n_old ? row_start_[i + 1] : 0;
     for (const auto& [j, code] : row) {
@@ -985,7 +970,7 @@ void System::compute_forces() {
         if (overlap > jkr::scaled_gap_min * len) {
           worst = std::max(worst, overlap / ri);
           const Vec3 contact_point = xi - (ri - 0.5 * overlap) * wall.normal;
-          in = wall_input(wall.normal, overlap, wall.velocity + wall.angular_velocity.cross(contact_point - wall.pivot), len);
+          in = wall_input(wall.normal, overlap, rigid_velocity(wall, contact_point), len);
           act = evaluate_contact(table_.pair(mi, wall.material), in, wall_hist_[s], out);
         } else if (wall_active_[s]) {
           wall_hist_[s] = ContactHistory{};
@@ -1024,7 +1009,7 @@ void System::compute_forces() {
             if (h.mesh == state.mesh && h.triangle == state.triangle) state.history = h.history;
           worst = std::max(worst, overlap / ri);
           const ContactInput in =
-              wall_input(mc.normal, overlap, mw.velocity + mw.angular_velocity.cross(mc.point - mw.pivot), len);
+              wall_input(mc.normal, overlap, rigid_velocity(mw, mc.point), len);
           ContactOutput out;
           if (!evaluate_contact(pc, in, state.history, out)) continue;
           f += out.force;

@@ -236,7 +236,8 @@ private:
   Vec3 image_shift(std::uint8_t code) const;
   void rebuild_neighbours();
   // Moves the particle in slot order[k] to slot k for every k (clump members contiguous), with
-  // every per-particle array and the old pair list, whose histories the next build carries over.
+  // every per-particle array and the old pair list's rows and histories, which the build that
+  // follows (its only caller) carries over.
   void renumber_slots(const std::vector<std::uint32_t>& order);
   void compute_forces();
   void validate_time_step() const;
