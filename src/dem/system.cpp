@@ -34,6 +34,144 @@ Vec3 rigid_velocity(const Rigid& r, const Vec3& x) {
 }
 // Below this many particles a parallel region costs more than it saves (results are identical).
 constexpr std::size_t parallel_threshold = 256;
+
+// The plain Hertz–Mindlin pair kernel (no JKR, e(v) or rolling in any pair) over pairs [p0, p1),
+// vectorised across pairs: each pair reads only its two particles and writes only its own outputs,
+// so the loop has no dependence between iterations and no branch (every condition is a select).
+// The law is mindlin_tangential's and rotate_into_plane's, written out per component so that GCC
+// turns it into gathers and masked lanes: F = (4/3 E*·a·δ − η_n v_n) n + F_t with a = √(R*δ),
+// η_n = factor·√(2E*·a·m*), F_t = −8G*a·δ_t − η_t v_t capped at μ_s·F_el [N].
+// Outputs per pair (component k at out[k·stride + p]): the force on i, n × F_t (its moment per
+// unit lever) and the overlap δ, so the row sums can form the levers R − δ/2 themselves; a pair
+// out of contact writes zeros and a zero spring (so this kernel needs no pair_active_ flags).
+struct PlainPairInputs {
+  const std::uint32_t* __restrict pi;
+  const std::uint32_t* __restrict pj;
+  const std::uint32_t* __restrict shift_code;  // image code per pair
+  const double* __restrict shifts;  // 27 image shifts, 3 components each [m]
+  const double* __restrict x;       // positions, 3 per particle [m]
+  const double* __restrict v;       // velocities [m/s]
+  const double* __restrict w;       // angular velocities [rad/s]
+  const double* __restrict radius;
+  const double* __restrict inv_mass;
+  const std::uint32_t* __restrict material;
+  const PairConstants* __restrict table;
+  std::size_t n_materials;
+  double dt;
+  // δ_t before and after the step, 3 per pair [m]: two arrays, because GCC does not vectorise a
+  // strided read and write of the same array.
+  const double* __restrict spring_in;
+  double* __restrict spring_out;
+  double* __restrict out;
+  std::size_t stride;
+};
+template <bool one_material>
+void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1, double& worst,
+                       std::size_t& count) {
+  double wb = worst;
+  std::size_t cb = 0;
+  // Local copies, so that the loop's stores cannot alias the struct's pointers (GCC then keeps them in registers).
+  const std::uint32_t* __restrict pi = in.pi;
+  const std::uint32_t* __restrict pj = in.pj;
+  const std::uint32_t* __restrict shift_code = in.shift_code;
+  const double* __restrict shifts = in.shifts;
+  const double* __restrict x = in.x;
+  const double* __restrict v = in.v;
+  const double* __restrict w = in.w;
+  const double* __restrict radius = in.radius;
+  const double* __restrict inv_mass = in.inv_mass;
+  const std::uint32_t* __restrict material = in.material;
+  const PairConstants* __restrict table = in.table;
+  const std::size_t n_materials = in.n_materials;
+  const double dt = in.dt;
+  double* __restrict out = in.out;
+  const double* __restrict sp_in = in.spring_in;
+  double* __restrict sp = in.spring_out;
+  const std::size_t st = in.stride;
+#pragma omp simd reduction(max : wb) reduction(+ : cb)
+  for (std::size_t p = p0; p < p1; ++p) {
+    const std::size_t i = pi[p], j = pj[p], s = shift_code[p];
+    const double dx = x[3 * i] - x[3 * j] - shifts[3 * s];
+    const double dy = x[3 * i + 1] - x[3 * j + 1] - shifts[3 * s + 1];
+    const double dz = x[3 * i + 2] - x[3 * j + 2] - shifts[3 * s + 2];
+    const double dist2 = dx * dx + dy * dy + dz * dz;
+    const double ri = radius[i], rj = radius[j], sum = ri + rj;
+    const double dist = std::sqrt(dist2);
+    const bool on = sum - dist > 0.0;  // one comparison: a && of two would put the loop's loads under a branch
+    const double overlap = on ? sum - dist : 0.0;
+    // Divisions and square roots are a vector loop's slowest operations, so one reciprocal
+    // 1/(d·(ri+rj)·(1/mi+1/mj)·min(ri,rj)) gives 1/d for the normal, R* = ri·rj/(ri+rj),
+    // m* = 1/(1/mi + 1/mj) (0 if neither body moves, as effective_mass_from_inverse) and the
+    // overlap ratio δ/min(ri,rj), each to a few ulp.
+    const double ims = inv_mass[i] + inv_mass[j];
+    const double ims1 = ims > 0.0 ? ims : 1.0;
+    const double d1 = on ? dist : 1.0, rmin = std::min(ri, rj);
+    const double sm = sum * ims1;
+    const double recip = 1.0 / (d1 * sm * rmin);
+    const double inv_dist = recip * sm * rmin;
+    const double q = recip * d1 * rmin;  // 1/((ri+rj)·(1/mi+1/mj))
+    wb = std::max(wb, overlap * (recip * d1 * sm));
+    const double r_eff = ri * rj * ims1 * q;
+    const double m_eff = ims > 0.0 ? sum * q : 0.0;
+    const double nx = dx * inv_dist, ny = dy * inv_dist, nz = dz * inv_dist;
+    const PairConstants& pc = table[one_material ? 0 : material[i] * n_materials + material[j]];
+    const double e_star = pc.e_star;
+    const double a = std::sqrt(r_eff * overlap);  // contact radius
+    const double f_el = 4.0 / 3.0 * e_star * a * overlap;
+    const double lever_i = ri - 0.5 * overlap, lever_j = rj - 0.5 * overlap;
+    // v_rel = v_i − v_j − (l_i ω_i + l_j ω_j) × n
+    const double lx = lever_i * w[3 * i] + lever_j * w[3 * j];
+    const double ly = lever_i * w[3 * i + 1] + lever_j * w[3 * j + 1];
+    const double lz = lever_i * w[3 * i + 2] + lever_j * w[3 * j + 2];
+    const double ux = v[3 * i] - v[3 * j] - (ly * nz - lz * ny);
+    const double uy = v[3 * i + 1] - v[3 * j + 1] - (lz * nx - lx * nz);
+    const double uz = v[3 * i + 2] - v[3 * j + 2] - (lx * ny - ly * nx);
+    const double vn = ux * nx + uy * ny + uz * nz;
+    const double eta_n = pc.damping_factor * std::sqrt(2.0 * e_star * a * m_eff);
+    const double tx = ux - vn * nx, ty = uy - vn * ny, tz = uz - vn * nz;
+    // rotate_into_plane: project δ_t onto the contact plane and restore its length, here by the
+    // exact factor √(|δ_t|²/|δ_t − (n·δ_t)n|²) (a vector loop evaluates every branch of the
+    // scalar law's series-or-exact choice, so the series would only add a division).
+    double sx = sp_in[3 * p], sy = sp_in[3 * p + 1], sz = sp_in[3 * p + 2];
+    const double before = sx * sx + sy * sy + sz * sz;
+    const double c = nx * sx + ny * sy + nz * sz;
+    sx -= c * nx, sy -= c * ny, sz -= c * nz;
+    const double after = sx * sx + sy * sy + sz * sz;
+    const double restore = after > 0.0 ? std::sqrt(before / (after > 0.0 ? after : 1.0)) : 1.0;
+    sx = sx * restore + tx * dt, sy = sy * restore + ty * dt, sz = sz * restore + tz * dt;
+    const double s_t = 8.0 * pc.g_star * a, eta_t = eta_n * pc.tangential_damping_ratio;
+    const double f_max = pc.params.static_friction * f_el;
+    double fx = -s_t * sx - eta_t * tx, fy = -s_t * sy - eta_t * ty, fz = -s_t * sz - eta_t * tz;
+    const double f2 = fx * fx + fy * fy + fz * fz;
+    // Slip: cap |F_t| at μ_s·F_el and reset the spring so that spring + dashpot equal the cap.
+    // (Folding these two divisions into one reciprocal makes GCC 12 put the stores below under
+    // branches, and then not vectorise the loop at all.)
+    const bool slip = f2 > f_max * f_max;
+    const double cap = slip ? f_max / std::sqrt(slip ? f2 : 1.0) : 1.0;
+    const double inv_st = 1.0 / (s_t > 0.0 ? s_t : 1.0);
+    fx *= cap, fy *= cap, fz *= cap;
+    // Selects into locals, then one plain store each: a store inside a ?: becomes a masked
+    // strided store, which GCC cannot vectorise.
+    const double s_new_x = on ? (slip ? -(fx + eta_t * tx) * inv_st : sx) : 0.0;
+    const double s_new_y = on ? (slip ? -(fy + eta_t * ty) * inv_st : sy) : 0.0;
+    const double s_new_z = on ? (slip ? -(fz + eta_t * tz) * inv_st : sz) : 0.0;
+    sp[3 * p] = s_new_x;
+    sp[3 * p + 1] = s_new_y;
+    sp[3 * p + 2] = s_new_z;
+    const double fn = on ? f_el - eta_n * vn : 0.0;
+    fx = on ? fx : 0.0, fy = on ? fy : 0.0, fz = on ? fz : 0.0;
+    out[p] = fn * nx + fx;
+    out[st + p] = fn * ny + fy;
+    out[2 * st + p] = fn * nz + fz;
+    out[3 * st + p] = ny * fz - nz * fy;  // n × F_t: the normal part has no moment
+    out[4 * st + p] = nz * fx - nx * fz;
+    out[5 * st + p] = nx * fy - ny * fx;
+    out[6 * st + p] = overlap;
+    cb += on;
+  }
+  worst = wb;
+  count += cb;
+}
 }
 
 System::System(InteractionTable table, SystemOptions options)
@@ -696,7 +834,7 @@ void System::rebuild_neighbours() {
 
   // New list; history carried over by merging sorted rows of the old list.
   std::vector<std::uint32_t> row_start(n + 1, 0), pi, pj;
-  std::vector<std::uint8_t> ps;
+  std::vector<std::uint32_t> ps;
   std::vector<double> pc, pl;
   std::vector<ContactHistory> ph;
   std::vector<Vec3> psp;
@@ -816,23 +954,54 @@ void System::compute_forces() {
       for (std::size_t k = 0; k < nw; ++k)
         wall_jkr_len_[i * nw + k] = jkr_length_of(table_.pair(material_[i], walls_[k].material), radius_[i]);
   }
-  Vec3 shifts[27];
+  std::array<Vec3, 27> shifts;
   for (int c = 0; c < 27; ++c) shifts[c] = image_shift(static_cast<std::uint8_t>(c));
   const double dt = dt_;
   const int nt = options_.threads > 0 ? options_.threads : omp_get_max_threads();
-  // Plain Hertz–Mindlin between particles (no JKR, e(v) or rolling in any pair, plain_pairs_): the
-  // pair loop then runs a kernel with none of their branches, fewer divisions and no
-  // ContactInput/Output round trip through memory. Walls and meshes keep the general law (a few %
-  // of the contacts).
+  // Plain Hertz–Mindlin between particles (no JKR, e(v) or rolling in any pair, plain_pairs_): a
+  // first pass evaluates every pair on its own, vectorised across pairs (plain_hertz_pairs), and the
+  // row passes below only sum its results. Walls and meshes keep the general law (a few % of the
+  // contacts).
   const bool plain = plain_pairs_;
   // Pass 1, by rows: particle i owns its row, so its side of every pair (and its walls) is
-  // summed without races; the j side goes to the pair's slot. Pass 2 adds the slots through the
-  // transpose list. The order of every sum is fixed, so any thread count gives the same bits.
+  // summed without races; the general law puts the j side in the pair's slot, and pass 2 adds the
+  // j sides through the transpose list (the plain kernel's are all known before pass 1, which
+  // adds them itself). The order of every sum is fixed, and no pair's result
+  // depends on another's, so any thread count gives the same bits.
   // The passes are orphaned work-sharing loops: a small system calls them outside any parallel
   // region, because a one-thread OpenMP team still pays futex calls at every barrier (five per
   // step, 20 µs: 50× the force work of a single falling seed).
   const std::size_t n_rows = force_rows_.size();
+  const std::size_t n_pairs = pair_j_.size();
+  if (plain && pair_out_.size() != 7 * n_pairs) pair_out_.assign(7 * n_pairs, 0.0);
+  if (plain) pair_spring_next_.resize(n_pairs);
+  auto flat = [](auto& v) { return reinterpret_cast<double*>(v.data()); };  // Vec3 arrays as 3 doubles each
+  const PlainPairInputs plain_in{pair_i_.data(), pair_j_.data(), pair_shift_.data(), flat(shifts),
+                                 flat(x_), flat(v_), flat(w_), radius_.data(), inv_mass_.data(),
+                                 material_.data(), &table_.pair(0, 0), table_.size(), dt,
+                                 flat(pair_spring_), flat(pair_spring_next_), pair_out_.data(), n_pairs};
+  // Pairs per block of the vectorised kernel's work-sharing loop (small enough to balance two threads).
+  constexpr std::size_t pair_block = 1024;
+  const std::size_t n_blocks = plain ? (n_pairs + pair_block - 1) / pair_block : 0;
+  // The plain kernel's j sides of particle i, added after its own row and walls (the order the
+  // general law's pass 2 adds them in, so both give the same sums for the same pair forces).
+  auto add_j_sides = [&](std::size_t i, Vec3& f, Vec3& t) {
+    const double* out = pair_out_.data();
+    for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q) {
+      const std::uint32_t p = tr_pair_[q];
+      const double lever_j = radius_[i] - 0.5 * out[6 * n_pairs + p];
+      f -= Vec3(out[p], out[n_pairs + p], out[2 * n_pairs + p]);
+      t -= lever_j * Vec3(out[3 * n_pairs + p], out[4 * n_pairs + p], out[5 * n_pairs + p]);
+    }
+  };
   auto passes = [&](double& worst, std::size_t& count) {
+#pragma omp for schedule(static)
+    for (std::size_t b = 0; b < n_blocks; ++b) {
+      const std::size_t p0 = b * pair_block, p1 = std::min(n_pairs, p0 + pair_block);
+      // One material: the pair constants are the same in every lane (no gathers for them).
+      if (table_.size() == 1) plain_hertz_pairs<true>(plain_in, p0, p1, worst, count);
+      else plain_hertz_pairs<false>(plain_in, p0, p1, worst, count);
+    }
 #pragma omp for schedule(static)
     for (std::size_t r = 0; r < n_rows; ++r) {
       const std::size_t i = force_rows_[r];
@@ -840,58 +1009,12 @@ void System::compute_forces() {
       const Vec3 xi = x_[i], vi = v_[i], wi = w_[i];
       const double ri = radius_[i];
       const std::uint32_t mi = material_[i];
-      if (plain) {
-        const double imi = inv_mass_[i];
-        const PairConstants* pc_row = &table_.pair(mi, 0);  // row mi of the pair table
+      if (plain) {  // the pairs' forces are in pair_out_; summed here in row order
+        const double* out = pair_out_.data();
         for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
-          const std::uint32_t j = pair_j_[p];
-          const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
-          const double dist2 = d.squaredNorm();
-          const double rj = radius_[j];
-          const double sum = ri + rj;
-          double dist = 0.0, overlap = 0.0;
-          if (dist2 < sum * sum) {
-            dist = std::sqrt(dist2);
-            overlap = sum - dist;
-          }
-          if (!(overlap > 0.0)) {
-            if (pair_active_[p]) {
-              pair_spring_[p].setZero();
-              pair_active_[p] = 0;
-            }
-            continue;
-          }
-          // The largest overlap ratio only needs its division when it may set a new maximum; the
-          // margin (far above the rounding of worst·r_min) keeps the result the exact maximum, so
-          // it does not depend on the order of the pairs, i.e. on the thread count.
-          const double rmin = std::min(ri, rj);
-          if (overlap > worst * rmin * (1.0 - 0x1p-40)) worst = std::max(worst, overlap / rmin);
-          // One division gives R* = ri·rj/(ri+rj) and m* = 1/(1/mi + 1/mj) (m* = 0 if neither
-          // body moves, as effective_mass_from_inverse); it does not wait for the square root.
-          const double ims = imi + inv_mass_[j];
-          const double ims1 = ims > 0.0 ? ims : 1.0;
-          const double q = 1.0 / (sum * ims1);
-          const double r_eff = ri * rj * ims1 * q;
-          const double m_eff = ims > 0.0 ? sum * q : 0.0;
-          const Vec3 nrm = d * (1.0 / dist);
-          const PairConstants& pc = pc_row[material_[j]];
-          const double a = std::sqrt(r_eff * overlap);  // contact radius
-          const double f_el = 4.0 / 3.0 * pc.e_star * a * overlap;
-          const double lever_i = ri - 0.5 * overlap, lever_j = rj - 0.5 * overlap;
-          const Vec3 v_rel = vi - v_[j] - (lever_i * wi + lever_j * w_[j]).cross(nrm);
-          const double vn = v_rel.dot(nrm);
-          const double eta_n = pc.damping_factor * std::sqrt(2.0 * pc.e_star * a * m_eff);
-          const Vec3 v_t = v_rel - vn * nrm;
-          const Vec3 ft = mindlin_tangential_inline(pair_spring_[p], nrm, v_t, dt, 8.0 * pc.g_star * a,
-                                                    eta_n * pc.tangential_damping_ratio,
-                                                    pc.params.static_friction * f_el);
-          const Vec3 force = (f_el - eta_n * vn) * nrm + ft;
-          const Vec3 nxf = nrm.cross(ft);  // n × F: the normal part has no moment
-          f += force;
-          t -= lever_i * nxf;
-          pair_slot_[p] = PairSlot{-force, -lever_j * nxf};
-          pair_active_[p] = 1;
-          ++count;
+          const double lever_i = ri - 0.5 * out[6 * n_pairs + p];
+          f += Vec3(out[p], out[n_pairs + p], out[2 * n_pairs + p]);
+          t -= lever_i * Vec3(out[3 * n_pairs + p], out[4 * n_pairs + p], out[5 * n_pairs + p]);
         }
       } else {
         for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
@@ -936,6 +1059,7 @@ void System::compute_forces() {
         }
       }
       if (group_of_[i] >= 0) {  // a glued bed does not touch the walls it is glued to
+        if (plain) add_j_sides(i, f, t);
         f_[i] = f;
         t_[i] = t;
         continue;
@@ -1021,9 +1145,11 @@ void System::compute_forces() {
         std::erase_if(hist, [&](const MeshContactState& c) { return c.mesh == k; });
         hist.insert(hist.end(), kept.begin(), kept.end());
       }
+      if (plain) add_j_sides(i, f, t);
       f_[i] = f;
       t_[i] = t;
     }
+    if (plain) return;  // pass 1 added the j sides
 #pragma omp for schedule(static)
     for (std::size_t r = 0; r < n_rows; ++r) {
       const std::size_t i = force_rows_[r];
@@ -1047,6 +1173,7 @@ void System::compute_forces() {
   } else {
     passes(worst, count);
   }
+  if (plain) std::swap(pair_spring_, pair_spring_next_);
   worst_overlap_ratio_ = worst;
   contact_count_ = count;
 }

@@ -156,10 +156,9 @@ inline void rotate_into_plane(Vec3& h, const Vec3& n) {
 
 // Mindlin no-slip spring on the accumulated displacement δ_t (EDEM), with Coulomb cap.
 // On slip the spring is reset so that spring + dashpot equal the cap (so unloading is elastic).
-// Forced inline into a loop that evaluates it per contact (the plain Hertz pair loop), where a call
-// costs the spills of the caller's live registers; mindlin_tangential below is the same law.
-[[gnu::always_inline]] inline Vec3 mindlin_tangential_inline(Vec3& spring, const Vec3& n, const Vec3& v_t,
-                                                             double dt, double s_t, double eta_t, double f_max) {
+// (System's plain Hertz–Mindlin pair kernel writes this law out per component, vectorised.)
+inline Vec3 mindlin_tangential(Vec3& spring, const Vec3& n, const Vec3& v_t, double dt, double s_t,
+                               double eta_t, double f_max) {
   rotate_into_plane(spring, n);
   spring += v_t * dt;
   Vec3 f = -s_t * spring - eta_t * v_t;
@@ -170,10 +169,6 @@ inline void rotate_into_plane(Vec3& h, const Vec3& n) {
     else spring.setZero();
   }
   return f;
-}
-inline Vec3 mindlin_tangential(Vec3& spring, const Vec3& n, const Vec3& v_t, double dt, double s_t,
-                               double eta_t, double f_max) {
-  return mindlin_tangential_inline(spring, n, v_t, dt, s_t, eta_t, f_max);
 }
 
 // Type A torque on one body [N·m].

@@ -358,13 +358,17 @@ private:
 
   // Half neighbour list in CSR form (j > i within row i, sorted by j), and its transpose.
   std::vector<std::uint32_t> row_start_, pair_i_, pair_j_;
-  std::vector<std::uint8_t> pair_shift_;
+  // Image code per pair (image_code); 32 bits wide, since one narrow array in the plain kernel's loop
+  // makes GCC vectorise it 64 pairs at a time, spilling most of its registers.
+  std::vector<std::uint32_t> pair_shift_;
   // Per-pair constants and histories of the general law; the plain kernel (plain_pairs_) keeps only
   // the tangential spring δ_t, in pair_spring_, so that its pair loop streams 24 bytes of history, not 72.
   std::vector<double> pair_cut2_;     // (R_i + R_j + JKR release gap)²
   std::vector<double> pair_jkr_len_;  // s_δ per pair
   std::vector<ContactHistory> pair_hist_;
-  std::vector<Vec3> pair_spring_;
+  std::vector<Vec3> pair_spring_, pair_spring_next_;  // δ_t, and the plain kernel's output buffer
+  // The plain kernel's per-pair results, 7 arrays of n_pairs: force on i (3), n × F_t (3), overlap.
+  std::vector<double> pair_out_;
   std::vector<PairSlot> pair_slot_;
   std::vector<char> pair_active_;
   std::vector<std::uint32_t> tr_start_, tr_pair_;
