@@ -1002,7 +1002,10 @@ void System::compute_forces() {
       if (table_.size() == 1) plain_hertz_pairs<true>(plain_in, p0, p1, worst, count);
       else plain_hertz_pairs<false>(plain_in, p0, p1, worst, count);
     }
-#pragma omp for schedule(static)
+    // Chunks of 64 rows dealt in turn: the rows are in cell order, so one contiguous half would give
+    // one thread every wall contact of a bed's bottom layer (on the plain bed, 20 % of a step waited
+    // at the barrier). Each row's sums are the same whichever thread forms them.
+#pragma omp for schedule(static, 64)
     for (std::size_t r = 0; r < n_rows; ++r) {
       const std::size_t i = force_rows_[r];
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
