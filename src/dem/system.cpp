@@ -34,6 +34,12 @@ Vec3 rigid_velocity(const Rigid& r, const Vec3& x) {
 }
 // Below this many particles a parallel region costs more than it saves (results are identical).
 constexpr std::size_t parallel_threshold = 256;
+// Every parallel loop over particles deals chunks of this many to the threads in turn, the same
+// chunks in every loop, so that a thread reads the positions, velocities and forces it wrote itself
+// (loops split differently made two threads slower than one: each step moved the particle arrays
+// between the cores). Chunks rather than halves because the particles are in cell order, and one
+// half would get every wall contact of a bed's bottom layer. Results do not depend on the split.
+constexpr std::size_t particle_chunk = 64;
 
 // The plain Hertz–Mindlin pair kernel (no JKR, e(v) or rolling in any pair) over pairs [p0, p1),
 // vectorised across pairs: each pair reads only its two particles and writes only its own outputs,
@@ -41,8 +47,8 @@ constexpr std::size_t parallel_threshold = 256;
 // The law is mindlin_tangential's and rotate_into_plane's, written out per component so that GCC
 // turns it into gathers and masked lanes: F = (4/3 E*·a·δ − η_n v_n) n + F_t with a = √(R*δ),
 // η_n = factor·√(2E*·a·m*), F_t = −8G*a·δ_t − η_t v_t capped at μ_s·F_el [N].
-// Outputs per pair (component k at out[k·stride + p]): the force on i, n × F_t (its moment per
-// unit lever) and the overlap δ, so the row sums can form the levers R − δ/2 themselves; a pair
+// Output per pair (System::PlainPairResult, one cache line): the force on i, n × F_t (its moment
+// per unit lever) and the overlap δ, so the row sums can form the levers R − δ/2 themselves; a pair
 // out of contact writes zeros and a zero spring (so this kernel needs no pair_active_ flags).
 struct PlainPairInputs {
   const std::uint32_t* __restrict pi;
@@ -62,8 +68,7 @@ struct PlainPairInputs {
   // strided read and write of the same array.
   const double* __restrict spring_in;
   double* __restrict spring_out;
-  double* __restrict out;
-  std::size_t stride;
+  double* __restrict out;  // 8 per pair: PlainPairResult's fields in order
 };
 template <bool one_material>
 void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1, double& worst,
@@ -87,7 +92,6 @@ void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1
   double* __restrict out = in.out;
   const double* __restrict sp_in = in.spring_in;
   double* __restrict sp = in.spring_out;
-  const std::size_t st = in.stride;
 #pragma omp simd reduction(max : wb) reduction(+ : cb)
   for (std::size_t p = p0; p < p1; ++p) {
     const std::size_t i = pi[p], j = pj[p], s = shift_code[p];
@@ -160,13 +164,15 @@ void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1
     sp[3 * p + 2] = s_new_z;
     const double fn = on ? f_el - eta_n * vn : 0.0;
     fx = on ? fx : 0.0, fy = on ? fy : 0.0, fz = on ? fz : 0.0;
-    out[p] = fn * nx + fx;
-    out[st + p] = fn * ny + fy;
-    out[2 * st + p] = fn * nz + fz;
-    out[3 * st + p] = ny * fz - nz * fy;  // n × F_t: the normal part has no moment
-    out[4 * st + p] = nz * fx - nx * fz;
-    out[5 * st + p] = nx * fy - ny * fx;
-    out[6 * st + p] = overlap;
+    // All 8 doubles of the line, so GCC stores them as whole vectors (a gap would make it scatter).
+    out[8 * p] = fn * nx + fx;
+    out[8 * p + 1] = fn * ny + fy;
+    out[8 * p + 2] = fn * nz + fz;
+    out[8 * p + 3] = ny * fz - nz * fy;  // n × F_t: the normal part has no moment
+    out[8 * p + 4] = nz * fx - nx * fz;
+    out[8 * p + 5] = nx * fy - ny * fx;
+    out[8 * p + 6] = overlap;
+    out[8 * p + 7] = 0.0;
     cb += on;
   }
   worst = wb;
@@ -973,39 +979,35 @@ void System::compute_forces() {
   // step, 20 µs: 50× the force work of a single falling seed).
   const std::size_t n_rows = force_rows_.size();
   const std::size_t n_pairs = pair_j_.size();
-  if (plain && pair_out_.size() != 7 * n_pairs) pair_out_.assign(7 * n_pairs, 0.0);
-  if (plain) pair_spring_next_.resize(n_pairs);
+  if (plain) pair_out_.resize(n_pairs), pair_spring_next_.resize(n_pairs);
   auto flat = [](auto& v) { return reinterpret_cast<double*>(v.data()); };  // Vec3 arrays as 3 doubles each
   const PlainPairInputs plain_in{pair_i_.data(), pair_j_.data(), pair_shift_.data(), flat(shifts),
                                  flat(x_), flat(v_), flat(w_), radius_.data(), inv_mass_.data(),
                                  material_.data(), &table_.pair(0, 0), table_.size(), dt,
-                                 flat(pair_spring_), flat(pair_spring_next_), pair_out_.data(), n_pairs};
-  // Pairs per block of the vectorised kernel's work-sharing loop (small enough to balance two threads).
-  constexpr std::size_t pair_block = 1024;
-  const std::size_t n_blocks = plain ? (n_pairs + pair_block - 1) / pair_block : 0;
+                                 flat(pair_spring_), flat(pair_spring_next_), flat(pair_out_)};
+  // The plain kernel runs over the pairs of chunks of particle_chunk rows (schedule(static, 1)
+  // over chunks deals them as schedule(static, particle_chunk) deals rows), so that a thread sums
+  // the pair results it has just written.
+  const std::size_t n_chunks = plain ? (n_rows + particle_chunk - 1) / particle_chunk : 0;
   // The plain kernel's j sides of particle i, added after its own row and walls (the order the
   // general law's pass 2 adds them in, so both give the same sums for the same pair forces).
   auto add_j_sides = [&](std::size_t i, Vec3& f, Vec3& t) {
-    const double* out = pair_out_.data();
     for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q) {
-      const std::uint32_t p = tr_pair_[q];
-      const double lever_j = radius_[i] - 0.5 * out[6 * n_pairs + p];
-      f -= Vec3(out[p], out[n_pairs + p], out[2 * n_pairs + p]);
-      t -= lever_j * Vec3(out[3 * n_pairs + p], out[4 * n_pairs + p], out[5 * n_pairs + p]);
+      const PlainPairResult& o = pair_out_[tr_pair_[q]];
+      f -= Vec3(o.force[0], o.force[1], o.force[2]);
+      t -= (radius_[i] - 0.5 * o.overlap) * Vec3(o.moment[0], o.moment[1], o.moment[2]);
     }
   };
   auto passes = [&](double& worst, std::size_t& count) {
-#pragma omp for schedule(static)
-    for (std::size_t b = 0; b < n_blocks; ++b) {
-      const std::size_t p0 = b * pair_block, p1 = std::min(n_pairs, p0 + pair_block);
+#pragma omp for schedule(static, 1)
+    for (std::size_t c = 0; c < n_chunks; ++c) {  // rows of no force_rows_ entry have no pairs
+      const std::size_t r_end = std::min(n_rows, (c + 1) * particle_chunk);
+      const std::size_t p0 = row_start_[force_rows_[c * particle_chunk]], p1 = row_start_[force_rows_[r_end - 1] + 1];
       // One material: the pair constants are the same in every lane (no gathers for them).
       if (table_.size() == 1) plain_hertz_pairs<true>(plain_in, p0, p1, worst, count);
       else plain_hertz_pairs<false>(plain_in, p0, p1, worst, count);
     }
-    // Chunks of 64 rows dealt in turn: the rows are in cell order, so one contiguous half would give
-    // one thread every wall contact of a bed's bottom layer (on the plain bed, 20 % of a step waited
-    // at the barrier). Each row's sums are the same whichever thread forms them.
-#pragma omp for schedule(static, 64)
+#pragma omp for schedule(static, particle_chunk)
     for (std::size_t r = 0; r < n_rows; ++r) {
       const std::size_t i = force_rows_[r];
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
@@ -1013,11 +1015,10 @@ void System::compute_forces() {
       const double ri = radius_[i];
       const std::uint32_t mi = material_[i];
       if (plain) {  // the pairs' forces are in pair_out_; summed here in row order
-        const double* out = pair_out_.data();
         for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
-          const double lever_i = ri - 0.5 * out[6 * n_pairs + p];
-          f += Vec3(out[p], out[n_pairs + p], out[2 * n_pairs + p]);
-          t -= lever_i * Vec3(out[3 * n_pairs + p], out[4 * n_pairs + p], out[5 * n_pairs + p]);
+          const PlainPairResult& o = pair_out_[p];
+          f += Vec3(o.force[0], o.force[1], o.force[2]);
+          t -= (ri - 0.5 * o.overlap) * Vec3(o.moment[0], o.moment[1], o.moment[2]);
         }
       } else {
         for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
@@ -1153,7 +1154,7 @@ void System::compute_forces() {
       t_[i] = t;
     }
     if (plain) return;  // pass 1 added the j sides
-#pragma omp for schedule(static)
+#pragma omp for schedule(static, particle_chunk)
     for (std::size_t r = 0; r < n_rows; ++r) {
       const std::size_t i = force_rows_[r];
       Vec3 f = f_[i], t = t_[i];
@@ -1212,7 +1213,7 @@ void System::step() {
   const std::size_t n_moving = moving_.size();
   const bool parallel = n_moving >= parallel_threshold && nt > 1;
   auto kick_drift = [&](double& max_disp2) {
-#pragma omp for schedule(static)
+#pragma omp for schedule(static, particle_chunk)
     for (std::size_t q = 0; q < n_moving; ++q) {
       const std::size_t i = moving_[q];
       if (body_of_[i] < 0) {
@@ -1258,7 +1259,7 @@ void System::step() {
     // u − u is 0 for a finite u and NaN for ±inf or NaN, so one sum per particle replaces nine
     // tests and branches; the sum never overflows (it only ever adds zeros) and stays NaN once NaN.
     double probe = 0.0;
-#pragma omp for schedule(static)
+#pragma omp for schedule(static, particle_chunk)
     for (std::size_t q = 0; q < n_moving; ++q) {
       const std::size_t i = moving_[q];
       if (body_of_[i] < 0) half_kick(i, half, g);

@@ -367,8 +367,15 @@ private:
   std::vector<double> pair_jkr_len_;  // s_δ per pair
   std::vector<ContactHistory> pair_hist_;
   std::vector<Vec3> pair_spring_, pair_spring_next_;  // δ_t, and the plain kernel's output buffer
-  // The plain kernel's per-pair results, 7 arrays of n_pairs: force on i (3), n × F_t (3), overlap.
-  std::vector<double> pair_out_;
+  // The plain kernel's result per pair, one cache line, so that the row sums read one line per pair
+  // (seven arrays of one field each made the transposed sums read seven).
+  struct alignas(64) PlainPairResult {
+    double force[3];   // on i [N]
+    double moment[3];  // n × F_t [N]: the torque on i is −(R_i − δ/2)·this, on j −(R_j − δ/2)·this
+    double overlap;    // δ [m]
+    double unused;
+  };
+  std::vector<PlainPairResult> pair_out_;
   std::vector<PairSlot> pair_slot_;
   std::vector<char> pair_active_;
   std::vector<std::uint32_t> tr_start_, tr_pair_;
