@@ -34,12 +34,6 @@ Vec3 rigid_velocity(const Rigid& r, const Vec3& x) {
 }
 // Below this many particles a parallel region costs more than it saves (results are identical).
 constexpr std::size_t parallel_threshold = 256;
-// Every parallel loop over particles deals chunks of this many to the threads in turn, the same
-// chunks in every loop, so that a thread reads the positions, velocities and forces it wrote itself
-// (loops split differently made two threads slower than one: each step moved the particle arrays
-// between the cores). Chunks rather than halves because the particles are in cell order, and one
-// half would get every wall contact of a bed's bottom layer. Results do not depend on the split.
-constexpr std::size_t particle_chunk = 64;
 
 // The plain Hertz–Mindlin pair kernel (no JKR, e(v) or rolling in any pair) over pairs [p0, p1),
 // vectorised across pairs: each pair reads only its two particles and writes only its own outputs,
@@ -985,10 +979,12 @@ void System::compute_forces() {
                                  flat(x_), flat(v_), flat(w_), radius_.data(), inv_mass_.data(),
                                  material_.data(), &table_.pair(0, 0), table_.size(), dt,
                                  flat(pair_spring_), flat(pair_spring_next_), flat(pair_out_)};
-  // The plain kernel runs over the pairs of chunks of particle_chunk rows (schedule(static, 1)
-  // over chunks deals them as schedule(static, particle_chunk) deals rows), so that a thread sums
-  // the pair results it has just written.
-  const std::size_t n_chunks = plain ? (n_rows + particle_chunk - 1) / particle_chunk : 0;
+  // Every parallel loop over particles gives each thread one contiguous share (schedule(static)),
+  // and the plain kernel runs over the pairs of the same shares of rows, so that a thread reads
+  // the positions, velocities, forces and pair results it wrote itself. (Chunks of 64 dealt in
+  // turn, tried to spread a bed's floor contacts, made two threads slower than one in some runs:
+  // half of every particle's neighbours then sat in lines the other core had just written.)
+  const std::size_t n_chunks = plain ? static_cast<std::size_t>(nt > 1 && n_rows >= parallel_threshold ? nt : 1) : 0;
   // The plain kernel's j sides of particle i, added after its own row and walls (the order the
   // general law's pass 2 adds them in, so both give the same sums for the same pair forces).
   auto add_j_sides = [&](std::size_t i, Vec3& f, Vec3& t) {
@@ -1001,13 +997,14 @@ void System::compute_forces() {
   auto passes = [&](double& worst, std::size_t& count) {
 #pragma omp for schedule(static, 1)
     for (std::size_t c = 0; c < n_chunks; ++c) {  // rows of no force_rows_ entry have no pairs
-      const std::size_t r_end = std::min(n_rows, (c + 1) * particle_chunk);
-      const std::size_t p0 = row_start_[force_rows_[c * particle_chunk]], p1 = row_start_[force_rows_[r_end - 1] + 1];
+      const std::size_t r_begin = c * n_rows / n_chunks, r_end = (c + 1) * n_rows / n_chunks;
+      if (r_begin == r_end) continue;
+      const std::size_t p0 = row_start_[force_rows_[r_begin]], p1 = row_start_[force_rows_[r_end - 1] + 1];
       // One material: the pair constants are the same in every lane (no gathers for them).
       if (table_.size() == 1) plain_hertz_pairs<true>(plain_in, p0, p1, worst, count);
       else plain_hertz_pairs<false>(plain_in, p0, p1, worst, count);
     }
-#pragma omp for schedule(static, particle_chunk)
+#pragma omp for schedule(static)
     for (std::size_t r = 0; r < n_rows; ++r) {
       const std::size_t i = force_rows_[r];
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
@@ -1154,7 +1151,7 @@ void System::compute_forces() {
       t_[i] = t;
     }
     if (plain) return;  // pass 1 added the j sides
-#pragma omp for schedule(static, particle_chunk)
+#pragma omp for schedule(static)
     for (std::size_t r = 0; r < n_rows; ++r) {
       const std::size_t i = force_rows_[r];
       Vec3 f = f_[i], t = t_[i];
@@ -1213,7 +1210,7 @@ void System::step() {
   const std::size_t n_moving = moving_.size();
   const bool parallel = n_moving >= parallel_threshold && nt > 1;
   auto kick_drift = [&](double& max_disp2) {
-#pragma omp for schedule(static, particle_chunk)
+#pragma omp for schedule(static)
     for (std::size_t q = 0; q < n_moving; ++q) {
       const std::size_t i = moving_[q];
       if (body_of_[i] < 0) {
@@ -1259,7 +1256,7 @@ void System::step() {
     // u − u is 0 for a finite u and NaN for ±inf or NaN, so one sum per particle replaces nine
     // tests and branches; the sum never overflows (it only ever adds zeros) and stays NaN once NaN.
     double probe = 0.0;
-#pragma omp for schedule(static, particle_chunk)
+#pragma omp for schedule(static)
     for (std::size_t q = 0; q < n_moving; ++q) {
       const std::size_t i = moving_[q];
       if (body_of_[i] < 0) half_kick(i, half, g);
