@@ -883,11 +883,11 @@ void System::rebuild_neighbours() {
       ps.push_back(code);
       while (q_old < q_end && pair_j_[q_old] < j) ++q_old;
       const bool kept = q_old < q_end && pair_j_[q_old] == j;
-      pa.push_back(kept ? pair_active_[q_old] : 0);
       if (plain) {  // the plain kernel's contact range is R_i + R_j and its history the spring alone
         psp.push_back(kept ? pair_spring_[q_old] : Vec3::Zero());
         continue;
       }
+      pa.push_back(kept ? pair_active_[q_old] : 0);
       const PairConstants& k = table_.pair(material_[i], material_[j]);
       const double len = jkr_length_of(k, effective_radius(radius_[i], radius_[j]));
       const double cut = radius_[i] + radius_[j] - jkr::scaled_gap_min * len;
@@ -906,7 +906,8 @@ void System::rebuild_neighbours() {
   pair_hist_ = std::move(ph);
   pair_spring_ = std::move(psp);
   pair_active_ = std::move(pa);
-  pair_slot_.assign(pair_i_.size(), PairSlot{Vec3::Zero(), Vec3::Zero()});
+  // The general law's j sides and activity; the plain kernel writes every pair's result anew instead.
+  pair_slot_.assign(plain ? 0 : pair_i_.size(), PairSlot{Vec3::Zero(), Vec3::Zero()});
 
   tr_start_.assign(n + 1, 0);
   for (std::uint32_t j : pair_j_) ++tr_start_[j + 1];
@@ -984,7 +985,8 @@ void System::compute_forces() {
   // the positions, velocities, forces and pair results it wrote itself. (Chunks of 64 dealt in
   // turn, tried to spread a bed's floor contacts, made two threads slower than one in some runs:
   // half of every particle's neighbours then sat in lines the other core had just written.)
-  const std::size_t n_chunks = plain ? static_cast<std::size_t>(nt > 1 && n_rows >= parallel_threshold ? nt : 1) : 0;
+  const bool parallel = n_rows >= parallel_threshold && nt > 1;
+  const std::size_t n_chunks = plain ? static_cast<std::size_t>(parallel ? nt : 1) : 0;
   // The plain kernel's j sides of particle i, added after its own row and walls (the order the
   // general law's pass 2 adds them in, so both give the same sums for the same pair forces).
   auto add_j_sides = [&](std::size_t i, Vec3& f, Vec3& t) {
@@ -1168,7 +1170,7 @@ void System::compute_forces() {
   };
   double worst = 0.0;
   std::size_t count = 0;
-  if (n_rows >= parallel_threshold && nt > 1) {
+  if (parallel) {
 #pragma omp parallel num_threads(nt) reduction(max : worst) reduction(+ : count)
     passes(worst, count);
   } else {
