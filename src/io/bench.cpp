@@ -94,7 +94,7 @@ void bench_bed(std::FILE* out, bool cohesive, const BedBenchOptions& o) {
     std::vector<double> rates;
     for (int rep = 0; rep < o.repeats; ++rep) {
       const std::size_t rebuilds0 = s.neighbour_rebuilds();
-      double contacts = 0;
+      double contacts = 0, pairs = 0;
       const auto t1 = std::chrono::steady_clock::now();
       const double cpu1 = process_cpu_s();
       const long chunk = 100;
@@ -102,6 +102,7 @@ void bench_bed(std::FILE* out, bool cohesive, const BedBenchOptions& o) {
       for (; timed < o.timed_steps; timed += chunk) {
         s.run(chunk);
         contacts += s.contact_count();
+        pairs += s.neighbour_pair_count();
       }
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
       const double cpu = process_cpu_s() - cpu1;
@@ -109,9 +110,10 @@ void bench_bed(std::FILE* out, bool cohesive, const BedBenchOptions& o) {
       rates.push_back(rate);
       fmt::print(out,
                  "  {} | {} thread{} | {:6.2f} M particle-steps/s | {} steps in {:.2f} s | "
-                 "{:.2f} contacts/particle | {} rebuilds | peak RSS {:.0f} MB | CPU {:.2f} s ({:.2f} M per CPU-s)\n",
+                 "{:.2f} contacts/particle | {:.2f} listed pairs/particle | {} rebuilds | peak RSS {:.0f} MB | CPU {:.2f} s ({:.2f} M per CPU-s)\n",
                  model, threads, threads > 1 ? "s" : " ", rate / 1e6, timed, wall,
-                 2.0 * contacts / static_cast<double>(timed / chunk) / s.size(), s.neighbour_rebuilds() - rebuilds0,
+                 2.0 * contacts / static_cast<double>(timed / chunk) / s.size(),
+                 pairs / static_cast<double>(timed / chunk) / s.size(), s.neighbour_rebuilds() - rebuilds0,
                  peak_rss_mb(), cpu, static_cast<double>(s.size()) * timed / cpu / 1e6);
       std::fflush(out);
     }

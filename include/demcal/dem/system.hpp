@@ -218,6 +218,9 @@ public:
   // Active contacts (particle–particle + particle–wall) at the last force evaluation.
   std::size_t contact_count() const { return contact_count_; }
   std::size_t neighbour_rebuilds() const { return rebuilds_; }
+  // Particle pairs in the neighbour list (within 2R_max + JKR gap + skin at the last rebuild); each
+  // is evaluated every step, touching or not.
+  std::size_t neighbour_pair_count() const { return pair_j_.size(); }
   // Times the storage was renumbered in cell order (SystemOptions::reorder_interval).
   std::size_t reorders() const { return reorders_; }
 
