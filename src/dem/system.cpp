@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <fmt/format.h>
 #include <limits>
 #include <numeric>
@@ -832,25 +833,36 @@ void System::rebuild_neighbours() {
       if (group_of_[i] < 0) for_each_neighbour_cell(cell_of[i], [&](std::size_t cc, const int*) { near_free_[cc] = 1; });
   }
 
-  // New list; history carried over by merging sorted rows of the old list.
-  std::vector<std::uint32_t> row_start(n + 1, 0), pi, pj;
-  std::vector<std::uint32_t> ps;
-  std::vector<double> pc, pl;
-  std::vector<ContactHistory> ph;
-  std::vector<Vec3> psp;
-  std::vector<char> pa;
+  // New list; history carried over by merging sorted rows of the old list. Row i's pairs depend
+  // only on the positions and the old list, so the threads search contiguous shares of rows into
+  // buffers of their own, joined in row order: the same list for any thread count. (Serial, the
+  // search was a fifth of a cohesive pour's time on the first thread, with the second waiting.)
+  struct ShareBuffers {
+    std::vector<std::uint32_t> pj, ps;
+    std::vector<double> pc, pl;
+    std::vector<ContactHistory> ph;
+    std::vector<Vec3> psp;
+    std::vector<char> pa;
+    std::exception_ptr failure;
+  };
   const bool plain = plain_pairs_;
-  pi.reserve(pair_j_.size() + n);
-  std::vector<std::pair<std::uint32_t, std::uint8_t>> row;
+  const int nt = options_.threads > 0 ? options_.threads : omp_get_max_threads();
+  const bool parallel = n >= parallel_threshold && nt > 1;
+  const std::size_t n_shares = parallel ? static_cast<std::size_t>(nt) : 1;
+  std::vector<ShareBuffers> shares(n_shares);
+  std::vector<std::uint32_t> row_start(n + 1, 0);  // row lengths first, offsets after the join
   const std::size_t n_old = row_start_.empty() ? 0 : row_start_.size() - 1;
-  for (std::size_t i = 0; i < n; ++i) {
-    row.clear();
-    if (group_of_[i] >= 0 && !near_free_[cell_of[i]]) {
-      row_start[i + 1] = static_cast<std::uint32_t>(pi.size());
-      continue;
-    }
-    const CellList& cells = group_of_[i] >= 0 ? free_cells : all_cells;
-    for_each_neighbour_cell(cell_of[i], [&](std::size_t cc, const int* s) {
+  auto search_share = [&](std::size_t share) {
+    ShareBuffers& b = shares[share];
+    try {
+      const std::size_t i0 = share * n / n_shares, i1 = (share + 1) * n / n_shares;
+      b.pj.reserve(pair_j_.size() / n_shares + (i1 - i0));
+      std::vector<std::pair<std::uint32_t, std::uint8_t>> row;
+      for (std::size_t i = i0; i < i1; ++i) {
+        if (group_of_[i] >= 0 && !near_free_[cell_of[i]]) continue;
+        row.clear();
+        const CellList& cells = group_of_[i] >= 0 ? free_cells : all_cells;
+        for_each_neighbour_cell(cell_of[i], [&](std::size_t cc, const int* s) {
           const std::uint8_t code = image_code(s);
           const Vec3 shift = image_shift(code);
           for (std::uint32_t q = cells.start[cc]; q < cells.start[cc + 1]; ++q) {
@@ -858,44 +870,87 @@ void System::rebuild_neighbours() {
             if (j <= i) continue;
             if (body_of_[i] >= 0 && body_of_[i] == body_of_[j]) continue;
             const double rij = radius_[i] + radius_[j];
+            // R_i + R_j + gap_max + skin bounds every pair's range (R* ≤ R_max), so the JKR
+            // length (a cube root) is computed only for candidates within it.
+            const double bound = rij + gap_max + skin_;
+            // The pair's vector: x_i − x_j − (s + w_i − w_j)·period, members wrapped w periods.
+            std::uint8_t code_ij = code;
+            Vec3 shift_ij = shift;
+            if (!member_wrap.empty()) {
+              int t[3];
+              for (int a = 0; a < 3; ++a) t[a] = s[a] + member_wrap[i][a] - member_wrap[j][a];
+              if (std::abs(t[0]) > 1 || std::abs(t[1]) > 1 || std::abs(t[2]) > 1)
+                throw InputError("periodic", fmt::format("the period is too short for the clumps: particles {} and {} "
+                                                         "meet more than one period apart", id_of_[i], id_of_[j]));
+              code_ij = image_code(t);
+              shift_ij = image_shift(code_ij);
+            }
+            const double d2 = (x_[i] - x_[j] - shift_ij).squaredNorm();
+            if (!(d2 < bound * bound)) continue;
             const PairConstants& k = table_.pair(material_[i], material_[j]);
             const double gap = -jkr::scaled_gap_min * jkr_length_of(k, effective_radius(radius_[i], radius_[j]));
             const double cut = rij + gap + skin_;
-            if (member_wrap.empty()) {
-              if ((x_[i] - x_[j] - shift).squaredNorm() < cut * cut) row.emplace_back(j, code);
-              continue;
-            }
-            // x_i − x_j − (s + w_i − w_j)·period is the pair's vector for members wrapped w periods.
-            int t[3];
-            for (int a = 0; a < 3; ++a) t[a] = s[a] + member_wrap[i][a] - member_wrap[j][a];
-            if (std::abs(t[0]) > 1 || std::abs(t[1]) > 1 || std::abs(t[2]) > 1)
-              throw InputError("periodic", fmt::format("the period is too short for the clumps: particles {} and {} "
-                                                       "meet more than one period apart", id_of_[i], id_of_[j]));
-            const std::uint8_t code_ij = image_code(t);
-            if ((x_[i] - x_[j] - image_shift(code_ij)).squaredNorm() < cut * cut) row.emplace_back(j, code_ij);
+            if (d2 < cut * cut) row.emplace_back(j, code_ij);
           }
         });
-    std::sort(row.begin(), row.end());
-    std::size_t q_old = i < n_old ? row_start_[i] : 0, q_end = i < n_old ? row_start_[i + 1] : 0;
-    for (const auto& [j, code] : row) {
-      pi.push_back(static_cast<std::uint32_t>(i));
-      pj.push_back(j);
-      ps.push_back(code);
-      while (q_old < q_end && pair_j_[q_old] < j) ++q_old;
-      const bool kept = q_old < q_end && pair_j_[q_old] == j;
-      if (plain) {  // the plain kernel's contact range is R_i + R_j and its history the spring alone
-        psp.push_back(kept ? pair_spring_[q_old] : Vec3::Zero());
-        continue;
+        std::sort(row.begin(), row.end());
+        std::size_t q_old = i < n_old ? row_start_[i] : 0, q_end = i < n_old ? row_start_[i + 1] : 0;
+        for (const auto& [j, code] : row) {
+          b.pj.push_back(j);
+          b.ps.push_back(code);
+          while (q_old < q_end && pair_j_[q_old] < j) ++q_old;
+          const bool kept = q_old < q_end && pair_j_[q_old] == j;
+          if (plain) {  // the plain kernel's contact range is R_i + R_j and its history the spring alone
+            b.psp.push_back(kept ? pair_spring_[q_old] : Vec3::Zero());
+            continue;
+          }
+          b.pa.push_back(kept ? pair_active_[q_old] : 0);
+          const PairConstants& k = table_.pair(material_[i], material_[j]);
+          const double len = jkr_length_of(k, effective_radius(radius_[i], radius_[j]));
+          const double cut = radius_[i] + radius_[j] - jkr::scaled_gap_min * len;
+          b.pc.push_back(cut * cut);
+          b.pl.push_back(len);
+          b.ph.push_back(kept ? pair_hist_[q_old] : ContactHistory{});
+        }
+        row_start[i + 1] = static_cast<std::uint32_t>(row.size());
       }
-      pa.push_back(kept ? pair_active_[q_old] : 0);
-      const PairConstants& k = table_.pair(material_[i], material_[j]);
-      const double len = jkr_length_of(k, effective_radius(radius_[i], radius_[j]));
-      const double cut = radius_[i] + radius_[j] - jkr::scaled_gap_min * len;
-      pc.push_back(cut * cut);
-      pl.push_back(len);
-      ph.push_back(kept ? pair_hist_[q_old] : ContactHistory{});
+    } catch (...) {  // an exception must not leave an OpenMP region; rethrown after it
+      b.failure = std::current_exception();
     }
-    row_start[i + 1] = static_cast<std::uint32_t>(pi.size());
+  };
+  if (parallel) {
+#pragma omp parallel for num_threads(nt) schedule(static, 1)
+    for (std::size_t share = 0; share < n_shares; ++share) search_share(share);
+  } else {
+    search_share(0);
+  }
+  for (const ShareBuffers& b : shares)
+    if (b.failure) std::rethrow_exception(b.failure);
+  std::partial_sum(row_start.begin(), row_start.end(), row_start.begin());
+  const std::size_t n_pairs = row_start[n];
+  std::vector<std::uint32_t> pi(n_pairs), pj(n_pairs), ps(n_pairs);
+  std::vector<double> pc(plain ? 0 : n_pairs), pl(plain ? 0 : n_pairs);
+  std::vector<ContactHistory> ph(plain ? 0 : n_pairs);
+  std::vector<Vec3> psp(plain ? n_pairs : 0);
+  std::vector<char> pa(plain ? 0 : n_pairs);
+  auto join_share = [&](std::size_t share) {
+    const ShareBuffers& b = shares[share];
+    const std::size_t i0 = share * n / n_shares, i1 = (share + 1) * n / n_shares, at = row_start[i0];
+    for (std::size_t i = i0; i < i1; ++i)
+      std::fill(pi.begin() + row_start[i], pi.begin() + row_start[i + 1], static_cast<std::uint32_t>(i));
+    std::copy(b.pj.begin(), b.pj.end(), pj.begin() + at);
+    std::copy(b.ps.begin(), b.ps.end(), ps.begin() + at);
+    std::copy(b.psp.begin(), b.psp.end(), psp.begin() + at);
+    std::copy(b.pa.begin(), b.pa.end(), pa.begin() + at);
+    std::copy(b.pc.begin(), b.pc.end(), pc.begin() + at);
+    std::copy(b.pl.begin(), b.pl.end(), pl.begin() + at);
+    std::copy(b.ph.begin(), b.ph.end(), ph.begin() + at);
+  };
+  if (parallel) {
+#pragma omp parallel for num_threads(nt) schedule(static, 1)
+    for (std::size_t share = 0; share < n_shares; ++share) join_share(share);
+  } else {
+    join_share(0);
   }
   row_start_ = std::move(row_start);
   pair_i_ = std::move(pi);
