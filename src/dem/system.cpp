@@ -991,6 +991,7 @@ void System::rebuild_neighbours() {
   }
   for (const std::uint32_t i : force_rows_)
     if (group_of_[i] >= 0) groups_[group_of_[i]].near.push_back(i);
+  force_share_.clear();
   x_build_ = x_;
   list_valid_ = true;
 }
@@ -1035,13 +1036,34 @@ void System::compute_forces() {
                                  flat(x_), flat(v_), flat(w_), radius_.data(), inv_mass_.data(),
                                  material_.data(), &table_.pair(0, 0), table_.size(), dt,
                                  flat(pair_spring_), flat(pair_spring_next_), flat(pair_out_)};
-  // Every parallel loop over particles gives each thread one contiguous share (schedule(static)),
-  // and the plain kernel runs over the pairs of the same shares of rows, so that a thread reads
-  // the positions, velocities, forces and pair results it wrote itself. (Chunks of 64 dealt in
-  // turn, tried to spread a bed's floor contacts, made two threads slower than one in some runs:
-  // half of every particle's neighbours then sat in lines the other core had just written.)
+  // Every parallel loop over particles gives each thread one contiguous share, and the plain
+  // kernel runs over the pairs of the same shares of rows, so that a thread reads the positions,
+  // velocities, forces and pair results it wrote itself. (Chunks of 64 dealt in turn, tried to
+  // spread a bed's floor contacts, made two threads slower than one in some runs: half of every
+  // particle's neighbours then sat in lines the other core had just written.)
+  // The force passes' shares are of equal work, not of equal rows: rows in cell order put a heap's
+  // dense bottom on the first thread and its sparse top on the last (a funnel pour's second thread
+  // waited a quarter of its time). A row weighs 2 + 4·(its pairs) + (its j sides): a pair of its
+  // own costs its force (the plain kernel's or the general law's), a j side only a sum.
   const bool parallel = n_rows >= parallel_threshold && nt > 1;
-  const std::size_t n_chunks = plain ? static_cast<std::size_t>(parallel ? nt : 1) : 0;
+  const std::size_t n_shares = parallel ? static_cast<std::size_t>(nt) : 1;
+  if (force_share_.size() != n_shares + 1) {
+    auto weight = [&](std::size_t r) {
+      const std::size_t i = force_rows_[r];
+      return 2.0 + 4.0 * (row_start_[i + 1] - row_start_[i]) + (tr_start_[i + 1] - tr_start_[i]);
+    };
+    double total = 0.0;
+    for (std::size_t r = 0; r < n_rows; ++r) total += weight(r);
+    force_share_.assign(n_shares + 1, n_rows);
+    force_share_[0] = 0;
+    double sum = 0.0;
+    for (std::size_t r = 0, k = 1; r < n_rows && k < n_shares; ++r) {
+      sum += weight(r);
+      while (k < n_shares && sum >= total * static_cast<double>(k) / static_cast<double>(n_shares)) force_share_[k++] = r + 1;
+    }
+  }
+  const std::vector<std::size_t>& share = force_share_;
+  const std::size_t n_chunks = plain ? n_shares : 0;
   // The plain kernel's j sides of particle i, added after its own row and walls (the order the
   // general law's pass 2 adds them in, so both give the same sums for the same pair forces).
   auto add_j_sides = [&](std::size_t i, Vec3& f, Vec3& t) {
@@ -1054,15 +1076,16 @@ void System::compute_forces() {
   auto passes = [&](double& worst, std::size_t& count) {
 #pragma omp for schedule(static, 1)
     for (std::size_t c = 0; c < n_chunks; ++c) {  // rows of no force_rows_ entry have no pairs
-      const std::size_t r_begin = c * n_rows / n_chunks, r_end = (c + 1) * n_rows / n_chunks;
+      const std::size_t r_begin = share[c], r_end = share[c + 1];
       if (r_begin == r_end) continue;
       const std::size_t p0 = row_start_[force_rows_[r_begin]], p1 = row_start_[force_rows_[r_end - 1] + 1];
       // One material: the pair constants are the same in every lane (no gathers for them).
       if (table_.size() == 1) plain_hertz_pairs<true>(plain_in, p0, p1, worst, count);
       else plain_hertz_pairs<false>(plain_in, p0, p1, worst, count);
     }
-#pragma omp for schedule(static)
-    for (std::size_t r = 0; r < n_rows; ++r) {
+#pragma omp for schedule(static, 1)
+    for (std::size_t c = 0; c < n_shares; ++c)
+    for (std::size_t r = share[c]; r < share[c + 1]; ++r) {
       const std::size_t i = force_rows_[r];
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
       const Vec3 xi = x_[i], vi = v_[i], wi = w_[i];
@@ -1208,8 +1231,9 @@ void System::compute_forces() {
       t_[i] = t;
     }
     if (plain) return;  // pass 1 added the j sides
-#pragma omp for schedule(static)
-    for (std::size_t r = 0; r < n_rows; ++r) {
+#pragma omp for schedule(static, 1)
+    for (std::size_t c = 0; c < n_shares; ++c)
+    for (std::size_t r = share[c]; r < share[c + 1]; ++r) {
       const std::size_t i = force_rows_[r];
       Vec3 f = f_[i], t = t_[i];
       for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q) {

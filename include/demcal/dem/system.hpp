@@ -323,6 +323,9 @@ private:
   // fixed spheres with a velocity and no group); force_rows_ those whose force passes do work (every
   // particle outside groups, and group members with a pair). The rest keep F = T = 0.
   std::vector<std::uint32_t> moving_, force_rows_;
+  // Shares of force_rows_ of equal work, one per thread of the force passes (rows force_share_[t] ..
+  // force_share_[t + 1]); made by compute_forces, cleared with every new list.
+  std::vector<std::size_t> force_share_;
   struct CellList {  // particles by grid cell: cell c holds list[start[c] .. start[c + 1])
     std::vector<std::uint32_t> start, list;
   };
