@@ -36,6 +36,81 @@ Vec3 rigid_velocity(const Rigid& r, const Vec3& x) {
 // Below this many particles a parallel region costs more than it saves (results are identical).
 constexpr std::size_t parallel_threshold = 256;
 
+// The half-kicks of free spheres moved by F/m + g alone, over flat arrays (3 doubles a particle),
+// so that GCC vectorises them: v += Δt/2·(F/m + g) (v unchanged where 1/m = 0, a fixed sphere with
+// a velocity), ω += Δt/2·T/I, as System::half_kick.
+struct FlatKickArrays {
+  double* x;
+  double* v;
+  double* w;
+  const double* f;
+  const double* t;
+  const double* x_build;
+  const double* inv_mass;
+  const double* inv_inertia;
+  double half;
+  Vec3 g;
+};
+// Particles in chunks of 512, so that a parallel loop over chunks splits them as schedule(static)
+// splits particles (one contiguous share per thread).
+constexpr std::size_t flat_kick_chunk = 512;
+std::size_t flat_kick_chunks(std::size_t n) { return (n + flat_kick_chunk - 1) / flat_kick_chunk; }
+std::pair<std::size_t, std::size_t> flat_kick_range(std::size_t c, std::size_t n) {
+  return {c * flat_kick_chunk, std::min(n, (c + 1) * flat_kick_chunk)};
+}
+// One particle's half-kick; v, w, f, t point at its 3 components.
+[[gnu::always_inline]] inline void flat_half_kick(double* v, double* w, const double* f, const double* t, double im,
+                                                  double ii, double h, const Vec3& g) {
+  const bool moves = im > 0.0;
+  for (int c = 0; c < 3; ++c) {
+    const double kicked = v[c] + h * (f[c] * im + g[c]);
+    v[c] = moves ? kicked : v[c];
+    w[c] += (h * ii) * t[c];
+  }
+}
+// The opening half-kick and the drift x += Δt·v; returns the largest |x − x_build|² [m²].
+double flat_kick_drift(const FlatKickArrays& a, std::size_t i0, std::size_t i1, double dt) {
+  double worst = 0.0;
+  double* __restrict x = a.x;
+  double* __restrict v = a.v;
+  double* __restrict w = a.w;
+  const double* __restrict f = a.f;
+  const double* __restrict t = a.t;
+  const double* __restrict xb = a.x_build;
+  const double* __restrict im = a.inv_mass;
+  const double* __restrict ii = a.inv_inertia;
+#pragma omp simd reduction(max : worst)
+  for (std::size_t i = i0; i < i1; ++i) {
+    flat_half_kick(v + 3 * i, w + 3 * i, f + 3 * i, t + 3 * i, im[i], ii[i], a.half, a.g);
+    double d2 = 0.0;
+    for (int c = 0; c < 3; ++c) {
+      x[3 * i + c] += dt * v[3 * i + c];
+      const double d = x[3 * i + c] - xb[3 * i + c];
+      d2 += d * d;
+    }
+    worst = std::max(worst, d2);
+  }
+  return worst;
+}
+// The closing half-kick; returns the sum of u − u over x, v and ω: 0 if all are finite, else NaN.
+double flat_kick(const FlatKickArrays& a, std::size_t i0, std::size_t i1) {
+  double probe = 0.0;
+  const double* __restrict x = a.x;
+  double* __restrict v = a.v;
+  double* __restrict w = a.w;
+  const double* __restrict f = a.f;
+  const double* __restrict t = a.t;
+  const double* __restrict im = a.inv_mass;
+  const double* __restrict ii = a.inv_inertia;
+#pragma omp simd reduction(+ : probe)
+  for (std::size_t i = i0; i < i1; ++i) {
+    flat_half_kick(v + 3 * i, w + 3 * i, f + 3 * i, t + 3 * i, im[i], ii[i], a.half, a.g);
+    for (int c = 0; c < 3; ++c)
+      probe += (x[3 * i + c] - x[3 * i + c]) + (v[3 * i + c] - v[3 * i + c]) + (w[3 * i + c] - w[3 * i + c]);
+  }
+  return probe;
+}
+
 // The plain Hertz–Mindlin pair kernel (no JKR, e(v) or rolling in any pair) over pairs [p0, p1),
 // vectorised across pairs: each pair reads only its two particles and writes only its own outputs,
 // so the loop has no dependence between iterations and no branch (every condition is a select).
@@ -1290,7 +1365,26 @@ void System::step() {
   // As in compute_forces: no OpenMP region at all for small systems (a one-thread team costs futex calls).
   const std::size_t n_moving = moving_.size();
   const bool parallel = n_moving >= parallel_threshold && nt > 1;
+  // Every particle moves as a free sphere with F/m + g alone (no clumps, air or external forces):
+  // the kicks run over flat arrays, vectorised, instead of per particle through half_kick (the same
+  // arithmetic; the two kicks were a sixth of a plain bed's step).
+  const bool flat_kicks = bodies_.empty() && n_moving == x_.size() && !options_.air.enabled && !any_external_force_;
+  // Made anew for each kick: the rebuild between them may renumber, and so reallocate, the arrays.
+  auto flat_arrays = [&] {
+    auto flat = [](auto& v) { return reinterpret_cast<double*>(v.data()); };
+    return FlatKickArrays{flat(x_), flat(v_), flat(w_), flat(f_), flat(t_), flat(x_build_),
+                          inv_mass_.data(), inv_inertia_.data(), half, g};
+  };
   auto kick_drift = [&](double& max_disp2) {
+    if (flat_kicks) {
+      const FlatKickArrays fk = flat_arrays();
+#pragma omp for schedule(static)
+      for (std::size_t c = 0; c < flat_kick_chunks(n_moving); ++c) {
+        const auto [i0, i1] = flat_kick_range(c, n_moving);
+        max_disp2 = std::max(max_disp2, flat_kick_drift(fk, i0, i1, dt));
+      }
+      return;
+    }
 #pragma omp for schedule(static)
     for (std::size_t q = 0; q < n_moving; ++q) {
       const std::size_t i = moving_[q];
@@ -1337,6 +1431,16 @@ void System::step() {
     // u − u is 0 for a finite u and NaN for ±inf or NaN, so one sum per particle replaces nine
     // tests and branches; the sum never overflows (it only ever adds zeros) and stays NaN once NaN.
     double probe = 0.0;
+    if (flat_kicks) {
+      const FlatKickArrays fk = flat_arrays();
+#pragma omp for schedule(static)
+      for (std::size_t c = 0; c < flat_kick_chunks(n_moving); ++c) {
+        const auto [i0, i1] = flat_kick_range(c, n_moving);
+        probe += flat_kick(fk, i0, i1);
+      }
+      bad = bad || !(probe == 0.0);
+      return;
+    }
 #pragma omp for schedule(static)
     for (std::size_t q = 0; q < n_moving; ++q) {
       const std::size_t i = moving_[q];
