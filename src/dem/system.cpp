@@ -1118,14 +1118,17 @@ void System::compute_forces() {
   // particle's neighbours then sat in lines the other core had just written.)
   // The force passes' shares are of equal work, not of equal rows: rows in cell order put a heap's
   // dense bottom on the first thread and its sparse top on the last (a funnel pour's second thread
-  // waited a quarter of its time). A row weighs 2 + 4·(its pairs) + (its j sides): a pair of its
-  // own costs its force (the plain kernel's or the general law's), a j side only a sum.
+  // waited a quarter of its time). With the general law a row weighs 2 + 4·(its pairs) + (its j
+  // sides), since a pair of its own costs the law and a j side only a sum; with the plain kernel,
+  // whose pairs are evaluated before the rows (in equal shares of pairs), 2 + pairs + j sides, one
+  // result line read each. (Row shares for the kernel gave a bed's first thread, whose bottom rows
+  // hold the pairs to the layer above, 50 % more kernel time than the second.)
   const bool parallel = n_rows >= parallel_threshold && nt > 1;
   const std::size_t n_shares = parallel ? static_cast<std::size_t>(nt) : 1;
   if (force_share_.size() != n_shares + 1) {
     auto weight = [&](std::size_t r) {
       const std::size_t i = force_rows_[r];
-      return 2.0 + 4.0 * (row_start_[i + 1] - row_start_[i]) + (tr_start_[i + 1] - tr_start_[i]);
+      return 2.0 + (plain ? 1.0 : 4.0) * (row_start_[i + 1] - row_start_[i]) + (tr_start_[i + 1] - tr_start_[i]);
     };
     double total = 0.0;
     for (std::size_t r = 0; r < n_rows; ++r) total += weight(r);
@@ -1150,10 +1153,8 @@ void System::compute_forces() {
   };
   auto passes = [&](double& worst, std::size_t& count) {
 #pragma omp for schedule(static, 1)
-    for (std::size_t c = 0; c < n_chunks; ++c) {  // rows of no force_rows_ entry have no pairs
-      const std::size_t r_begin = share[c], r_end = share[c + 1];
-      if (r_begin == r_end) continue;
-      const std::size_t p0 = row_start_[force_rows_[r_begin]], p1 = row_start_[force_rows_[r_end - 1] + 1];
+    for (std::size_t c = 0; c < n_chunks; ++c) {
+      const std::size_t p0 = c * n_pairs / n_chunks, p1 = (c + 1) * n_pairs / n_chunks;
       // One material: the pair constants are the same in every lane (no gathers for them).
       if (table_.size() == 1) plain_hertz_pairs<true>(plain_in, p0, p1, worst, count);
       else plain_hertz_pairs<false>(plain_in, p0, p1, worst, count);
