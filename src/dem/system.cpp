@@ -68,9 +68,12 @@ std::pair<std::size_t, std::size_t> flat_kick_range(std::size_t c, std::size_t n
     w[c] += (h * ii) * t[c];
   }
 }
-// The opening half-kick and the drift x += Δt·v; returns the largest |x − x_build|² [m²].
-double flat_kick_drift(const FlatKickArrays& a, std::size_t i0, std::size_t i1, double dt) {
-  double worst = 0.0;
+// One of the two half-kicks over particles [i0, i1). The opening one (opening = true) also drifts,
+// x += Δt·v, and returns the largest |x − x_build|² [m²]; the closing one returns 0 if x, v and ω
+// of every particle are finite, else 1 (by the sum of u − u, which is NaN for a non-finite u).
+template <bool opening>
+double flat_half_kicks(const FlatKickArrays& a, std::size_t i0, std::size_t i1, double dt) {
+  double result = 0.0;
   double* __restrict x = a.x;
   double* __restrict v = a.v;
   double* __restrict w = a.w;
@@ -79,36 +82,23 @@ double flat_kick_drift(const FlatKickArrays& a, std::size_t i0, std::size_t i1, 
   const double* __restrict xb = a.x_build;
   const double* __restrict im = a.inv_mass;
   const double* __restrict ii = a.inv_inertia;
-#pragma omp simd reduction(max : worst)
+#pragma omp simd reduction(max : result)
   for (std::size_t i = i0; i < i1; ++i) {
     flat_half_kick(v + 3 * i, w + 3 * i, f + 3 * i, t + 3 * i, im[i], ii[i], a.half, a.g);
-    double d2 = 0.0;
+    double r = 0.0;
     for (int c = 0; c < 3; ++c) {
-      x[3 * i + c] += dt * v[3 * i + c];
-      const double d = x[3 * i + c] - xb[3 * i + c];
-      d2 += d * d;
+      if constexpr (opening) {
+        x[3 * i + c] += dt * v[3 * i + c];
+        const double d = x[3 * i + c] - xb[3 * i + c];
+        r += d * d;
+      } else {
+        r += (x[3 * i + c] - x[3 * i + c]) + (v[3 * i + c] - v[3 * i + c]) + (w[3 * i + c] - w[3 * i + c]);
+      }
     }
-    worst = std::max(worst, d2);
+    // The closing kick's r is NaN if anything is not finite; as 1 it survives the max reduction.
+    result = std::max(result, opening ? r : (r == 0.0 ? 0.0 : 1.0));
   }
-  return worst;
-}
-// The closing half-kick; returns the sum of u − u over x, v and ω: 0 if all are finite, else NaN.
-double flat_kick(const FlatKickArrays& a, std::size_t i0, std::size_t i1) {
-  double probe = 0.0;
-  const double* __restrict x = a.x;
-  double* __restrict v = a.v;
-  double* __restrict w = a.w;
-  const double* __restrict f = a.f;
-  const double* __restrict t = a.t;
-  const double* __restrict im = a.inv_mass;
-  const double* __restrict ii = a.inv_inertia;
-#pragma omp simd reduction(+ : probe)
-  for (std::size_t i = i0; i < i1; ++i) {
-    flat_half_kick(v + 3 * i, w + 3 * i, f + 3 * i, t + 3 * i, im[i], ii[i], a.half, a.g);
-    for (int c = 0; c < 3; ++c)
-      probe += (x[3 * i + c] - x[3 * i + c]) + (v[3 * i + c] - v[3 * i + c]) + (w[3 * i + c] - w[3 * i + c]);
-  }
-  return probe;
+  return result;
 }
 
 // The plain Hertz–Mindlin pair kernel (no JKR, e(v) or rolling in any pair) over pairs [p0, p1),
@@ -1382,7 +1372,7 @@ void System::step() {
 #pragma omp for schedule(static)
       for (std::size_t c = 0; c < flat_kick_chunks(n_moving); ++c) {
         const auto [i0, i1] = flat_kick_range(c, n_moving);
-        max_disp2 = std::max(max_disp2, flat_kick_drift(fk, i0, i1, dt));
+        max_disp2 = std::max(max_disp2, flat_half_kicks<true>(fk, i0, i1, dt));
       }
       return;
     }
@@ -1437,7 +1427,7 @@ void System::step() {
 #pragma omp for schedule(static)
       for (std::size_t c = 0; c < flat_kick_chunks(n_moving); ++c) {
         const auto [i0, i1] = flat_kick_range(c, n_moving);
-        probe += flat_kick(fk, i0, i1);
+        probe += flat_half_kicks<false>(fk, i0, i1, 0.0);
       }
       bad = bad || !(probe == 0.0);
       return;
