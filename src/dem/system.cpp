@@ -58,7 +58,8 @@ std::size_t flat_kick_chunks(std::size_t n) { return (n + flat_kick_chunk - 1) /
 std::pair<std::size_t, std::size_t> flat_kick_range(std::size_t c, std::size_t n) {
   return {c * flat_kick_chunk, std::min(n, (c + 1) * flat_kick_chunk)};
 }
-// One particle's half-kick; v, w, f, t point at its 3 components.
+// One particle's half-kick (System::half_kick's and the flat kicks'); v, w, f, t point at its 3
+// components.
 [[gnu::always_inline]] inline void flat_half_kick(double* v, double* w, const double* f, const double* t, double im,
                                                   double ii, double h, const Vec3& g) {
   const bool moves = im > 0.0;
@@ -392,13 +393,12 @@ Vec3 System::sphere_drag(std::size_t i) const {
 
 // Inline (both kicks of step() call it per particle) and without the drag call when air is off.
 [[gnu::always_inline]] inline void System::half_kick(std::size_t i, double half, const Vec3& g) {
+  Vec3 f = f_[i];
   if (inv_mass_[i] > 0.0) {
-    Vec3 f = f_[i];
     if (options_.air.enabled) f += options_.air.force(v_[i], 2.0 * radius_[i]);
     if (any_external_force_) f += external_f_[i];
-    v_[i] += half * (f * inv_mass_[i] + g);
   }
-  w_[i] += (half * inv_inertia_[i]) * t_[i];
+  flat_half_kick(v_[i].data(), w_[i].data(), f.data(), t_[i].data(), inv_mass_[i], inv_inertia_[i], half, g);
 }
 
 void System::set_external_force(std::size_t i, const Vec3& f) {
