@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <limits>
 #include <numeric>
+#include <type_traits>
 #include <omp.h>
 
 #include "demcal/core/error.hpp"
@@ -35,6 +36,14 @@ Vec3 rigid_velocity(const Rigid& r, const Vec3& x) {
 }
 // Below this many particles a parallel region costs more than it saves (results are identical).
 constexpr std::size_t parallel_threshold = 256;
+// The threads of the parallel loops: SystemOptions::threads, or OpenMP's default when 0.
+int thread_count(const SystemOptions& o) { return o.threads > 0 ? o.threads : omp_get_max_threads(); }
+// An array of Vec3 (or of PlainPairResult) as plain doubles, for the vectorised loops.
+template <class V>
+auto flat(V& v) {
+  using D = std::conditional_t<std::is_const_v<std::remove_pointer_t<decltype(v.data())>>, const double, double>;
+  return reinterpret_cast<D*>(v.data());
+}
 
 // The half-kicks of free spheres moved by F/m + g alone, over flat arrays (3 doubles a particle),
 // so that GCC vectorises them: v += Δt/2·(F/m + g) (v unchanged where 1/m = 0, a fixed sphere with
@@ -911,7 +920,7 @@ void System::rebuild_neighbours() {
     std::exception_ptr failure;
   };
   const bool plain = plain_pairs_;
-  const int nt = options_.threads > 0 ? options_.threads : omp_get_max_threads();
+  const int nt = thread_count(options_);
   const bool parallel = n >= parallel_threshold && nt > 1;
   const std::size_t n_shares = parallel ? static_cast<std::size_t>(nt) : 1;
   std::vector<ShareBuffers> shares(n_shares);
@@ -1079,7 +1088,7 @@ void System::compute_forces() {
   std::array<Vec3, 27> shifts;
   for (int c = 0; c < 27; ++c) shifts[c] = image_shift(static_cast<std::uint8_t>(c));
   const double dt = dt_;
-  const int nt = options_.threads > 0 ? options_.threads : omp_get_max_threads();
+  const int nt = thread_count(options_);
   // Plain Hertz–Mindlin between particles (no JKR, e(v) or rolling in any pair, plain_pairs_): a
   // first pass evaluates every pair on its own, vectorised across pairs (plain_hertz_pairs), and the
   // row passes below only sum its results. Walls and meshes keep the general law (a few % of the
@@ -1096,7 +1105,6 @@ void System::compute_forces() {
   const std::size_t n_rows = force_rows_.size();
   const std::size_t n_pairs = pair_j_.size();
   if (plain) pair_out_.resize(n_pairs), pair_spring_next_.resize(n_pairs);
-  auto flat = [](auto& v) { return reinterpret_cast<double*>(v.data()); };  // Vec3 arrays as 3 doubles each
   const PlainPairInputs plain_in{pair_i_.data(), pair_j_.data(), pair_shift_.data(), flat(shifts),
                                  flat(x_), flat(v_), flat(w_), radius_.data(), inv_mass_.data(),
                                  material_.data(), &table_.pair(0, 0), table_.size(), dt,
@@ -1339,7 +1347,7 @@ void System::step() {
   const double dt = dt_, half = 0.5 * dt_;
   const Vec3 g = options_.gravity;
   double max_disp2 = 0.0;
-  const int nt = options_.threads > 0 ? options_.threads : omp_get_max_threads();
+  const int nt = thread_count(options_);
   kick_bodies(half);
   for (Body& b : bodies_) {
     if (!b.rotation_locked) {
@@ -1362,7 +1370,6 @@ void System::step() {
   const bool flat_kicks = bodies_.empty() && n_moving == x_.size() && !options_.air.enabled && !any_external_force_;
   // Made anew for each kick: the rebuild between them may renumber, and so reallocate, the arrays.
   auto flat_arrays = [&] {
-    auto flat = [](auto& v) { return reinterpret_cast<double*>(v.data()); };
     return FlatKickArrays{flat(x_), flat(v_), flat(w_), flat(f_), flat(t_), flat(x_build_),
                           inv_mass_.data(), inv_inertia_.data(), half, g};
   };
