@@ -10,11 +10,28 @@
 #include <omp.h>
 
 #include "demcal/core/error.hpp"
+#include "demcal/core/stealing_shares.hpp"
 #include "demcal/dem/time_step.hpp"
 
 namespace demcal::dem {
 
 using core::InputError;
+
+// The half-kicks of free spheres moved by F/m + g alone, over flat arrays (3 doubles a particle),
+// so that GCC vectorises them: v += Δt/2·(F/m + g) (v unchanged where 1/m = 0, a fixed sphere with
+// a velocity), ω += Δt/2·T/I, as System::half_kick.
+struct FlatKickArrays {
+  double* x;
+  double* v;
+  double* w;
+  const double* f;
+  const double* t;
+  const double* x_build;
+  const double* inv_mass;
+  const double* inv_inertia;
+  double half;
+  Vec3 g;
+};
 
 namespace {
 // s_δ of a pair (0 if it has no cohesion): the only cube root of the JKR law, cached per pair.
@@ -45,28 +62,8 @@ auto flat(V& v) {
   return reinterpret_cast<D*>(v.data());
 }
 
-// The half-kicks of free spheres moved by F/m + g alone, over flat arrays (3 doubles a particle),
-// so that GCC vectorises them: v += Δt/2·(F/m + g) (v unchanged where 1/m = 0, a fixed sphere with
-// a velocity), ω += Δt/2·T/I, as System::half_kick.
-struct FlatKickArrays {
-  double* x;
-  double* v;
-  double* w;
-  const double* f;
-  const double* t;
-  const double* x_build;
-  const double* inv_mass;
-  const double* inv_inertia;
-  double half;
-  Vec3 g;
-};
-// Particles in chunks of 512, so that a parallel loop over chunks splits them as schedule(static)
-// splits particles (one contiguous share per thread).
+// The flat kicks' chunk of work stealing [particles].
 constexpr std::size_t flat_kick_chunk = 512;
-std::size_t flat_kick_chunks(std::size_t n) { return (n + flat_kick_chunk - 1) / flat_kick_chunk; }
-std::pair<std::size_t, std::size_t> flat_kick_range(std::size_t c, std::size_t n) {
-  return {c * flat_kick_chunk, std::min(n, (c + 1) * flat_kick_chunk)};
-}
 // One particle's half-kick (System::half_kick's and the flat kicks'); v, w, f, t point at its 3
 // components.
 [[gnu::always_inline]] inline void flat_half_kick(double* v, double* w, const double* f, const double* t, double im,
@@ -248,6 +245,11 @@ void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1
   worst = wb;
   count += cb;
 }
+}
+
+FlatKickArrays System::flat_kick_arrays() {
+  return FlatKickArrays{flat(x_), flat(v_), flat(w_), flat(f_), flat(t_), flat(x_build_),
+                        inv_mass_.data(), inv_inertia_.data(), 0.5 * dt_, options_.gravity};
 }
 
 System::System(InteractionTable table, SystemOptions options)
@@ -1070,7 +1072,7 @@ void System::rebuild_neighbours() {
   list_valid_ = true;
 }
 
-void System::compute_forces() {
+void System::compute_forces(bool closing_kick) {
   const std::size_t n = x_.size(), nw = walls_.size(), nm = meshes_.size();
   if (nm > 0 && mesh_reach_ < 0.0) prepare_meshes();
   if (mesh_jkr_len_.size() != n * nm) {
@@ -1109,24 +1111,25 @@ void System::compute_forces() {
                                  flat(x_), flat(v_), flat(w_), radius_.data(), inv_mass_.data(),
                                  material_.data(), &table_.pair(0, 0), table_.size(), dt,
                                  flat(pair_spring_), flat(pair_spring_next_), flat(pair_out_)};
-  // Every parallel loop over particles gives each thread one contiguous share, and the plain
+  // Every parallel loop over particles gives each thread one contiguous share (the same in every
+  // loop: the force passes' shares force_share_, which the flat kicks use too), and the plain
   // kernel runs over the pairs of the same shares of rows, so that a thread reads the positions,
   // velocities, forces and pair results it wrote itself. (Chunks of 64 dealt in turn, tried to
   // spread a bed's floor contacts, made two threads slower than one in some runs: half of every
   // particle's neighbours then sat in lines the other core had just written.)
-  // The force passes' shares are of equal work, not of equal rows: rows in cell order put a heap's
-  // dense bottom on the first thread and its sparse top on the last (a funnel pour's second thread
-  // waited a quarter of its time). With the general law a row weighs 2 + 4·(its pairs) + (its j
-  // sides), since a pair of its own costs the law and a j side only a sum; with the plain kernel,
-  // whose pairs are evaluated before the rows (in equal shares of pairs), 2 + pairs + j sides, one
-  // result line read each. (Row shares for the kernel gave a bed's first thread, whose bottom rows
-  // hold the pairs to the layer above, 50 % more kernel time than the second.)
+  // The shares are of equal work, not of equal rows: rows in cell order put a heap's dense bottom
+  // on the first thread and its sparse top on the last (a funnel pour's second thread waited a
+  // quarter of its time). A row weighs 2 + 4·(its pairs) + (its j sides), since a pair of its own
+  // costs the law (or the plain kernel, about 3/4 of a plain bed's pair cost, and its row sum) and
+  // a j side only a sum. Each loop then runs its shares with work stealing (core::StealingShares),
+  // which evens out what the weights miss and a vCPU that is slower for a while: with fixed equal
+  // shares of pairs one thread's kernel took 65 % longer than the other's (perf).
   const bool parallel = n_rows >= parallel_threshold && nt > 1;
   const std::size_t n_shares = parallel ? static_cast<std::size_t>(nt) : 1;
   if (force_share_.size() != n_shares + 1) {
     auto weight = [&](std::size_t r) {
       const std::size_t i = force_rows_[r];
-      return 2.0 + (plain ? 1.0 : 4.0) * (row_start_[i + 1] - row_start_[i]) + (tr_start_[i + 1] - tr_start_[i]);
+      return 2.0 + 4.0 * (row_start_[i + 1] - row_start_[i]) + (tr_start_[i + 1] - tr_start_[i]);
     };
     double total = 0.0;
     for (std::size_t r = 0; r < n_rows; ++r) total += weight(r);
@@ -1138,8 +1141,11 @@ void System::compute_forces() {
       while (k < n_shares && sum >= total * static_cast<double>(k) / static_cast<double>(n_shares)) force_share_[k++] = r + 1;
     }
   }
-  const std::vector<std::size_t>& share = force_share_;
-  const std::size_t n_chunks = plain ? n_shares : 0;
+  // The plain kernel goes in chunks of 512 pairs, rows in chunks of 128.
+  std::vector<std::size_t> pair_share(n_shares + 1);
+  for (std::size_t c = 0; c <= n_shares; ++c)
+    pair_share[c] = !plain ? 0 : force_share_[c] < n_rows ? row_start_[force_rows_[force_share_[c]]] : n_pairs;
+  core::StealingShares kernel_chunks(std::move(pair_share), 512), row_chunks(force_share_, 128), j_side_chunks(force_share_, 128);
   // The plain kernel's j sides of particle i, added after its own row and walls (the order the
   // general law's pass 2 adds them in, so both give the same sums for the same pair forces).
   auto add_j_sides = [&](std::size_t i, Vec3& f, Vec3& t) {
@@ -1149,189 +1155,203 @@ void System::compute_forces() {
       t -= (radius_[i] - 0.5 * o.overlap) * Vec3(o.moment[0], o.moment[1], o.moment[2]);
     }
   };
-  auto passes = [&](double& worst, std::size_t& count) {
-#pragma omp for schedule(static, 1)
-    for (std::size_t c = 0; c < n_chunks; ++c) {
-      const std::size_t p0 = c * n_pairs / n_chunks, p1 = (c + 1) * n_pairs / n_chunks;
-      // One material: the pair constants are the same in every lane (no gathers for them).
-      if (table_.size() == 1) plain_hertz_pairs<true>(plain_in, p0, p1, worst, count);
-      else plain_hertz_pairs<false>(plain_in, p0, p1, worst, count);
+  // The closing kick runs over each chunk of rows, which are then particles (every particle has a
+  // row and force_rows_ is 0, 1, …, n − 1), right after its last sums: the thread kicks the
+  // particles whose forces it has just made, while the rows of the others read only pair results
+  // (the plain kernel's, or the general law's pair slots in pass 2) and their own particles.
+  if (closing_kick && !(n_rows == n && moving_.size() == n && bodies_.empty()))
+    throw std::logic_error("compute_forces: the fused closing kick needs every particle a moving free sphere");
+  const FlatKickArrays kick = flat_kick_arrays();
+  auto passes = [&](double& worst, std::size_t& count, double& probe) {
+    const std::size_t me = parallel ? static_cast<std::size_t>(omp_get_thread_num()) : 0;
+    if (plain) {
+      kernel_chunks.run(me, [&](std::size_t p0, std::size_t p1) {
+        // One material: the pair constants are the same in every lane (no gathers for them).
+        if (table_.size() == 1) plain_hertz_pairs<true>(plain_in, p0, p1, worst, count);
+        else plain_hertz_pairs<false>(plain_in, p0, p1, worst, count);
+      });
+#pragma omp barrier
     }
-#pragma omp for schedule(static, 1)
-    for (std::size_t c = 0; c < n_shares; ++c)
-    for (std::size_t r = share[c]; r < share[c + 1]; ++r) {
-      const std::size_t i = force_rows_[r];
-      Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-      const Vec3 xi = x_[i], vi = v_[i], wi = w_[i];
-      const double ri = radius_[i];
-      const std::uint32_t mi = material_[i];
-      if (plain) {  // the pairs' forces are in pair_out_; summed here in row order
-        for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
-          const PlainPairResult& o = pair_out_[p];
-          f += Vec3(o.force[0], o.force[1], o.force[2]);
-          t -= (ri - 0.5 * o.overlap) * Vec3(o.moment[0], o.moment[1], o.moment[2]);
-        }
-      } else {
-        for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
-          const std::uint32_t j = pair_j_[p];
-          const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
-          const double dist2 = d.squaredNorm();
-          if (dist2 >= pair_cut2_[p]) {
-            if (pair_active_[p]) {
-              pair_hist_[p] = ContactHistory{};
-              pair_active_[p] = 0;
+    row_chunks.run(me, [&](std::size_t r0, std::size_t r1) {
+      for (std::size_t r = r0; r < r1; ++r) {
+        const std::size_t i = force_rows_[r];
+        Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+        const Vec3 xi = x_[i], vi = v_[i], wi = w_[i];
+        const double ri = radius_[i];
+        const std::uint32_t mi = material_[i];
+        if (plain) {  // the pairs' forces are in pair_out_; summed here in row order
+          for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+            const PlainPairResult& o = pair_out_[p];
+            f += Vec3(o.force[0], o.force[1], o.force[2]);
+            t -= (ri - 0.5 * o.overlap) * Vec3(o.moment[0], o.moment[1], o.moment[2]);
+          }
+        } else {
+          for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+            const std::uint32_t j = pair_j_[p];
+            const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
+            const double dist2 = d.squaredNorm();
+            if (dist2 >= pair_cut2_[p]) {
+              if (pair_active_[p]) {
+                pair_hist_[p] = ContactHistory{};
+                pair_active_[p] = 0;
+              }
+              continue;
             }
+            const double rj = radius_[j];
+            const double dist = std::sqrt(dist2);
+            ContactInput in;
+            in.n = d / dist;
+            in.overlap = ri + rj - dist;
+            worst = std::max(worst, in.overlap / std::min(ri, rj));
+            in.r_eff = ri * rj / (ri + rj);
+            in.lever_i = ri - 0.5 * in.overlap;
+            in.lever_j = rj - 0.5 * in.overlap;
+            in.w_i = wi;
+            in.w_j = w_[j];
+            in.v_rel = vi - v_[j] - in.lever_i * wi.cross(in.n) - in.lever_j * in.w_j.cross(in.n);
+            in.inv_mass_i = inv_mass_[i];
+            in.inv_mass_j = inv_mass_[j];
+            in.inv_inertia_i = inv_inertia_[i];
+            in.inv_inertia_j = inv_inertia_[j];
+            in.dt = dt;
+            in.jkr_length = pair_jkr_len_[p];
+            ContactOutput out;
+            const bool act = evaluate_contact(table_.pair(mi, material_[j]), in, pair_hist_[p], out);
+            pair_active_[p] = act;
+            if (act) {
+              const Vec3 nxf = in.n.cross(out.force);
+              f += out.force;
+              t += out.roll_torque_i - in.lever_i * nxf;
+              pair_slot_[p] = PairSlot{-out.force, out.roll_torque_j - in.lever_j * nxf};
+              ++count;
+            }
+          }
+        }
+        if (group_of_[i] >= 0) {  // a glued bed does not touch the walls it is glued to
+          if (plain) add_j_sides(i, f, t);
+          f_[i] = f;
+          t_[i] = t;
+          continue;
+        }
+        // A contact with a kinematic wall (plane or mesh) whose surface moves at v_wall at the contact.
+        auto wall_input = [&](const Vec3& normal, double overlap, const Vec3& v_wall, double len) {
+          ContactInput in;
+          in.n = normal;
+          in.overlap = overlap;
+          in.r_eff = ri;
+          in.lever_i = ri - 0.5 * overlap;
+          in.lever_j = 0.0;
+          in.w_i = wi;
+          in.w_j = Vec3::Zero();
+          in.v_rel = vi - in.lever_i * wi.cross(normal) - v_wall;
+          in.inv_mass_i = inv_mass_[i];
+          in.inv_mass_j = 0.0;
+          in.inv_inertia_i = inv_inertia_[i];
+          in.inv_inertia_j = 0.0;
+          in.dt = dt;
+          in.jkr_length = len;
+          return in;
+        };
+        for (std::size_t k = 0; k < nw; ++k) {
+          const PlaneWall& wall = walls_[k];
+          const std::size_t s = i * nw + k;
+          const double len = wall_jkr_len_[s];
+          const double overlap = wall_overlap(i, wall);
+          bool act = false;
+          ContactOutput out;
+          ContactInput in;
+          if (overlap > jkr::scaled_gap_min * len) {
+            worst = std::max(worst, overlap / ri);
+            const Vec3 contact_point = xi - (ri - 0.5 * overlap) * wall.normal;
+            in = wall_input(wall.normal, overlap, rigid_velocity(wall, contact_point), len);
+            act = evaluate_contact(table_.pair(mi, wall.material), in, wall_hist_[s], out);
+          } else if (wall_active_[s]) {
+            wall_hist_[s] = ContactHistory{};
+          }
+          wall_active_[s] = act;
+          if (act) {
+            f += out.force;
+            t += out.roll_torque_i - in.lever_i * in.n.cross(out.force);
+            wall_slot_[s] = out.force;
+            ++count;
+          } else {
+            wall_slot_[s].setZero();
+          }
+        }
+        for (std::size_t k = 0; k < nm; ++k) {
+          Vec3& slot = mesh_slot_[i * nm + k];
+          slot.setZero();
+          const auto& box = mesh_box_[k];
+          const bool near = (xi.array() >= box.first.array()).all() && (xi.array() <= box.second.array()).all();
+          auto& hist = mesh_hist_[i];
+          if (!near) {
+            if (!hist.empty())
+              std::erase_if(hist, [&](const MeshContactState& c) { return c.mesh == k; });
             continue;
           }
-          const double rj = radius_[j];
-          const double dist = std::sqrt(dist2);
-          ContactInput in;
-          in.n = d / dist;
-          in.overlap = ri + rj - dist;
-          worst = std::max(worst, in.overlap / std::min(ri, rj));
-          in.r_eff = ri * rj / (ri + rj);
-          in.lever_i = ri - 0.5 * in.overlap;
-          in.lever_j = rj - 0.5 * in.overlap;
-          in.w_i = wi;
-          in.w_j = w_[j];
-          in.v_rel = vi - v_[j] - in.lever_i * wi.cross(in.n) - in.lever_j * in.w_j.cross(in.n);
-          in.inv_mass_i = inv_mass_[i];
-          in.inv_mass_j = inv_mass_[j];
-          in.inv_inertia_i = inv_inertia_[i];
-          in.inv_inertia_j = inv_inertia_[j];
-          in.dt = dt;
-          in.jkr_length = pair_jkr_len_[p];
-          ContactOutput out;
-          const bool act = evaluate_contact(table_.pair(mi, material_[j]), in, pair_hist_[p], out);
-          pair_active_[p] = act;
-          if (act) {
-            const Vec3 nxf = in.n.cross(out.force);
+          const MeshWall& mw = meshes_[k];
+          const PairConstants& pc = table_.pair(mi, mw.material);
+          const double len = mesh_jkr_len_[i * nm + k];
+          const double range = -jkr::scaled_gap_min * len;
+          std::vector<MeshContactState> kept;
+          for (const MeshContact& mc : mw.mesh.sphere_contacts(xi, ri, range)) {
+            const double overlap = ri - mc.distance;
+            if (!(overlap > jkr::scaled_gap_min * len)) continue;
+            MeshContactState state{static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(mc.triangle), ContactHistory{}};
+            for (const auto& h : hist)
+              if (h.mesh == state.mesh && h.triangle == state.triangle) state.history = h.history;
+            worst = std::max(worst, overlap / ri);
+            const ContactInput in =
+                wall_input(mc.normal, overlap, rigid_velocity(mw, mc.point), len);
+            ContactOutput out;
+            if (!evaluate_contact(pc, in, state.history, out)) continue;
             f += out.force;
-            t += out.roll_torque_i - in.lever_i * nxf;
-            pair_slot_[p] = PairSlot{-out.force, out.roll_torque_j - in.lever_j * nxf};
+            t += out.roll_torque_i - in.lever_i * in.n.cross(out.force);
+            slot += out.force;
             ++count;
+            kept.push_back(state);
           }
+          std::erase_if(hist, [&](const MeshContactState& c) { return c.mesh == k; });
+          hist.insert(hist.end(), kept.begin(), kept.end());
         }
-      }
-      if (group_of_[i] >= 0) {  // a glued bed does not touch the walls it is glued to
         if (plain) add_j_sides(i, f, t);
         f_[i] = f;
         t_[i] = t;
-        continue;
       }
-      // A contact with a kinematic wall (plane or mesh) whose surface moves at v_wall at the contact.
-      auto wall_input = [&](const Vec3& normal, double overlap, const Vec3& v_wall, double len) {
-        ContactInput in;
-        in.n = normal;
-        in.overlap = overlap;
-        in.r_eff = ri;
-        in.lever_i = ri - 0.5 * overlap;
-        in.lever_j = 0.0;
-        in.w_i = wi;
-        in.w_j = Vec3::Zero();
-        in.v_rel = vi - in.lever_i * wi.cross(normal) - v_wall;
-        in.inv_mass_i = inv_mass_[i];
-        in.inv_mass_j = 0.0;
-        in.inv_inertia_i = inv_inertia_[i];
-        in.inv_inertia_j = 0.0;
-        in.dt = dt;
-        in.jkr_length = len;
-        return in;
-      };
-      for (std::size_t k = 0; k < nw; ++k) {
-        const PlaneWall& wall = walls_[k];
-        const std::size_t s = i * nw + k;
-        const double len = wall_jkr_len_[s];
-        const double overlap = wall_overlap(i, wall);
-        bool act = false;
-        ContactOutput out;
-        ContactInput in;
-        if (overlap > jkr::scaled_gap_min * len) {
-          worst = std::max(worst, overlap / ri);
-          const Vec3 contact_point = xi - (ri - 0.5 * overlap) * wall.normal;
-          in = wall_input(wall.normal, overlap, rigid_velocity(wall, contact_point), len);
-          act = evaluate_contact(table_.pair(mi, wall.material), in, wall_hist_[s], out);
-        } else if (wall_active_[s]) {
-          wall_hist_[s] = ContactHistory{};
+      if (plain && closing_kick) probe = std::max(probe, flat_half_kicks<false>(kick, r0, r1, 0.0));
+    });
+    if (plain) return;
+    // Pass 2: the j sides, once every pair's slot is written.
+#pragma omp barrier
+    j_side_chunks.run(me, [&](std::size_t r0, std::size_t r1) {
+      for (std::size_t r = r0; r < r1; ++r) {
+        const std::size_t i = force_rows_[r];
+        Vec3 f = f_[i], t = t_[i];
+        for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q) {
+          const std::uint32_t p = tr_pair_[q];
+          if (pair_active_[p]) {
+            f += pair_slot_[p].force_j;
+            t += pair_slot_[p].torque_j;
+          }
         }
-        wall_active_[s] = act;
-        if (act) {
-          f += out.force;
-          t += out.roll_torque_i - in.lever_i * in.n.cross(out.force);
-          wall_slot_[s] = out.force;
-          ++count;
-        } else {
-          wall_slot_[s].setZero();
-        }
+        f_[i] = f;
+        t_[i] = t;
       }
-      for (std::size_t k = 0; k < nm; ++k) {
-        Vec3& slot = mesh_slot_[i * nm + k];
-        slot.setZero();
-        const auto& box = mesh_box_[k];
-        const bool near = (xi.array() >= box.first.array()).all() && (xi.array() <= box.second.array()).all();
-        auto& hist = mesh_hist_[i];
-        if (!near) {
-          if (!hist.empty())
-            std::erase_if(hist, [&](const MeshContactState& c) { return c.mesh == k; });
-          continue;
-        }
-        const MeshWall& mw = meshes_[k];
-        const PairConstants& pc = table_.pair(mi, mw.material);
-        const double len = mesh_jkr_len_[i * nm + k];
-        const double range = -jkr::scaled_gap_min * len;
-        std::vector<MeshContactState> kept;
-        for (const MeshContact& mc : mw.mesh.sphere_contacts(xi, ri, range)) {
-          const double overlap = ri - mc.distance;
-          if (!(overlap > jkr::scaled_gap_min * len)) continue;
-          MeshContactState state{static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(mc.triangle), ContactHistory{}};
-          for (const auto& h : hist)
-            if (h.mesh == state.mesh && h.triangle == state.triangle) state.history = h.history;
-          worst = std::max(worst, overlap / ri);
-          const ContactInput in =
-              wall_input(mc.normal, overlap, rigid_velocity(mw, mc.point), len);
-          ContactOutput out;
-          if (!evaluate_contact(pc, in, state.history, out)) continue;
-          f += out.force;
-          t += out.roll_torque_i - in.lever_i * in.n.cross(out.force);
-          slot += out.force;
-          ++count;
-          kept.push_back(state);
-        }
-        std::erase_if(hist, [&](const MeshContactState& c) { return c.mesh == k; });
-        hist.insert(hist.end(), kept.begin(), kept.end());
-      }
-      if (plain) add_j_sides(i, f, t);
-      f_[i] = f;
-      t_[i] = t;
-    }
-    if (plain) return;  // pass 1 added the j sides
-#pragma omp for schedule(static, 1)
-    for (std::size_t c = 0; c < n_shares; ++c)
-    for (std::size_t r = share[c]; r < share[c + 1]; ++r) {
-      const std::size_t i = force_rows_[r];
-      Vec3 f = f_[i], t = t_[i];
-      for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q) {
-        const std::uint32_t p = tr_pair_[q];
-        if (pair_active_[p]) {
-          f += pair_slot_[p].force_j;
-          t += pair_slot_[p].torque_j;
-        }
-      }
-      f_[i] = f;
-      t_[i] = t;
-    }
+      if (closing_kick) probe = std::max(probe, flat_half_kicks<false>(kick, r0, r1, 0.0));
+    });
   };
-  double worst = 0.0;
+  double worst = 0.0, probe = 0.0;
   std::size_t count = 0;
   if (parallel) {
-#pragma omp parallel num_threads(nt) reduction(max : worst) reduction(+ : count)
-    passes(worst, count);
+#pragma omp parallel num_threads(nt) reduction(max : worst, probe) reduction(+ : count)
+    passes(worst, count, probe);
   } else {
-    passes(worst, count);
+    passes(worst, count, probe);
   }
   if (plain) std::swap(pair_spring_, pair_spring_next_);
   worst_overlap_ratio_ = worst;
   contact_count_ = count;
+  if (closing_kick) non_finite_ = !(probe == 0.0);
 }
 
 void System::step() {
@@ -1368,22 +1388,23 @@ void System::step() {
   // the kicks run over flat arrays, vectorised, instead of per particle through half_kick (the same
   // arithmetic; the two kicks were a sixth of a plain bed's step).
   const bool flat_kicks = bodies_.empty() && n_moving == x_.size() && !options_.air.enabled && !any_external_force_;
-  // Made anew for each kick: the rebuild between them may renumber, and so reallocate, the arrays.
-  auto flat_arrays = [&] {
-    return FlatKickArrays{flat(x_), flat(v_), flat(w_), flat(f_), flat(t_), flat(x_build_),
-                          inv_mass_.data(), inv_inertia_.data(), half, g};
-  };
+  // The flat kicks go over the force passes' shares (there rows are particles), so that a thread
+  // kicks and drifts the particles whose forces it summed.
+  const std::size_t n_shares = parallel ? static_cast<std::size_t>(nt) : 1;
+  std::vector<std::size_t> kick_share(n_shares + 1);
+  for (std::size_t c = 0; c <= n_shares; ++c)
+    kick_share[c] = force_share_.size() == n_shares + 1 ? force_share_[c] : c * n_moving / n_shares;
+  core::StealingShares kick_chunks(std::move(kick_share), flat_kick_chunk);
   auto kick_drift = [&](double& max_disp2) {
     if (flat_kicks) {
-      const FlatKickArrays fk = flat_arrays();
-#pragma omp for schedule(static)
-      for (std::size_t c = 0; c < flat_kick_chunks(n_moving); ++c) {
-        const auto [i0, i1] = flat_kick_range(c, n_moving);
+      const FlatKickArrays fk = flat_kick_arrays();
+      const std::size_t me = parallel ? static_cast<std::size_t>(omp_get_thread_num()) : 0;
+      kick_chunks.run(me, [&](std::size_t i0, std::size_t i1) {
         max_disp2 = std::max(max_disp2, flat_half_kicks<true>(fk, i0, i1, dt));
-      }
+      });
       return;
     }
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait
     for (std::size_t q = 0; q < n_moving; ++q) {
       const std::size_t i = moving_[q];
       if (body_of_[i] < 0) {
@@ -1421,6 +1442,11 @@ void System::step() {
   }
   time_ += dt;
   if (!(max_disp2 < 0.25 * skin_ * skin_)) rebuild_neighbours();
+  if (flat_kicks) {
+    compute_forces(true);  // with the closing kick
+    if (non_finite_ || !(worst_overlap_ratio_ <= options_.max_overlap_fraction)) report_instability();
+    return;
+  }
   compute_forces();
   kick_bodies(half);
   for (const Body& b : bodies_) place_members(b, body_omega(b, b.q));
@@ -1429,17 +1455,7 @@ void System::step() {
     // u − u is 0 for a finite u and NaN for ±inf or NaN, so one sum per particle replaces nine
     // tests and branches; the sum never overflows (it only ever adds zeros) and stays NaN once NaN.
     double probe = 0.0;
-    if (flat_kicks) {
-      const FlatKickArrays fk = flat_arrays();
-#pragma omp for schedule(static)
-      for (std::size_t c = 0; c < flat_kick_chunks(n_moving); ++c) {
-        const auto [i0, i1] = flat_kick_range(c, n_moving);
-        probe += flat_half_kicks<false>(fk, i0, i1, 0.0);
-      }
-      bad = bad || !(probe == 0.0);
-      return;
-    }
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait
     for (std::size_t q = 0; q < n_moving; ++q) {
       const std::size_t i = moving_[q];
       if (body_of_[i] < 0) half_kick(i, half, g);

@@ -100,6 +100,8 @@ struct SystemOptions {
   AirDrag air;
 };
 
+struct FlatKickArrays;  // system.cpp: the flat (vectorised) half-kicks' view of the particle arrays
+
 class System {
 public:
   explicit System(InteractionTable table, SystemOptions options = {});
@@ -242,7 +244,15 @@ private:
   // every per-particle array and the old pair list's rows and histories, which the build that
   // follows (its only caller) carries over.
   void renumber_slots(const std::vector<std::uint32_t>& order);
-  void compute_forces();
+  // Forces and torques on every particle. With closing_kick (only when every particle is a free
+  // sphere under F/m + g alone, the flat kicks' case), each chunk of particles then gets its
+  // closing half-kick right after its sums, without waiting for the other threads (one barrier
+  // and one parallel region fewer per step), and non_finite_ tells whether any x, v or ω is then
+  // not finite.
+  void compute_forces(bool closing_kick = false);
+  // The flat kicks' view of the arrays; made anew for each kick, since a rebuild may renumber, and
+  // so reallocate, them.
+  FlatKickArrays flat_kick_arrays();
   void validate_time_step() const;
   [[noreturn]] void report_instability() const;
   struct Body {
