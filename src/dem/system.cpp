@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <type_traits>
 #include <omp.h>
 
@@ -1141,11 +1142,22 @@ void System::compute_forces(bool closing_kick) {
       while (k < n_shares && sum >= total * static_cast<double>(k) / static_cast<double>(n_shares)) force_share_[k++] = r + 1;
     }
   }
-  // The plain kernel goes in chunks of 512 pairs, rows in chunks of 128.
-  std::vector<std::size_t> pair_share(n_shares + 1);
-  for (std::size_t c = 0; c <= n_shares; ++c)
-    pair_share[c] = !plain ? 0 : force_share_[c] < n_rows ? row_start_[force_rows_[force_share_[c]]] : n_pairs;
-  core::StealingShares kernel_chunks(std::move(pair_share), 512), row_chunks(force_share_, 128), j_side_chunks(force_share_, 128);
+  // The plain kernel goes in chunks of 512 pairs, rows in chunks of 128. Only a team steals: a
+  // serial pass is one call over everything and allocates nothing (a falling seed's step costs a
+  // few µs, and the shares' allocations made the rebound test 35–50 % slower).
+  std::optional<core::StealingShares> kernel_chunks, row_chunks, j_side_chunks;
+  if (parallel) {
+    std::vector<std::size_t> pair_share(n_shares + 1);
+    for (std::size_t c = 0; c <= n_shares; ++c)
+      pair_share[c] = !plain ? 0 : force_share_[c] < n_rows ? row_start_[force_rows_[force_share_[c]]] : n_pairs;
+    kernel_chunks.emplace(std::move(pair_share), 512);
+    row_chunks.emplace(force_share_, 128);
+    j_side_chunks.emplace(force_share_, 128);
+  }
+  auto run_chunks = [](std::optional<core::StealingShares>& chunks, std::size_t me, std::size_t n_items, auto&& body) {
+    if (chunks) chunks->run(me, body);
+    else body(std::size_t{0}, n_items);
+  };
   // The plain kernel's j sides of particle i, added after its own row and walls (the order the
   // general law's pass 2 adds them in, so both give the same sums for the same pair forces).
   auto add_j_sides = [&](std::size_t i, Vec3& f, Vec3& t) {
@@ -1165,14 +1177,14 @@ void System::compute_forces(bool closing_kick) {
   auto passes = [&](double& worst, std::size_t& count, double& probe) {
     const std::size_t me = parallel ? static_cast<std::size_t>(omp_get_thread_num()) : 0;
     if (plain) {
-      kernel_chunks.run(me, [&](std::size_t p0, std::size_t p1) {
+      run_chunks(kernel_chunks, me, n_pairs, [&](std::size_t p0, std::size_t p1) {
         // One material: the pair constants are the same in every lane (no gathers for them).
         if (table_.size() == 1) plain_hertz_pairs<true>(plain_in, p0, p1, worst, count);
         else plain_hertz_pairs<false>(plain_in, p0, p1, worst, count);
       });
 #pragma omp barrier
     }
-    row_chunks.run(me, [&](std::size_t r0, std::size_t r1) {
+    run_chunks(row_chunks, me, n_rows, [&](std::size_t r0, std::size_t r1) {
       for (std::size_t r = r0; r < r1; ++r) {
         const std::size_t i = force_rows_[r];
         Vec3 f = Vec3::Zero(), t = Vec3::Zero();
@@ -1323,7 +1335,7 @@ void System::compute_forces(bool closing_kick) {
     if (plain) return;
     // Pass 2: the j sides, once every pair's slot is written.
 #pragma omp barrier
-    j_side_chunks.run(me, [&](std::size_t r0, std::size_t r1) {
+    run_chunks(j_side_chunks, me, n_rows, [&](std::size_t r0, std::size_t r1) {
       for (std::size_t r = r0; r < r1; ++r) {
         const std::size_t i = force_rows_[r];
         Vec3 f = f_[i], t = t_[i];
@@ -1390,16 +1402,23 @@ void System::step() {
   const bool flat_kicks = bodies_.empty() && n_moving == x_.size() && !options_.air.enabled && !any_external_force_;
   // The flat kicks go over the force passes' shares (there rows are particles), so that a thread
   // kicks and drifts the particles whose forces it summed.
-  const std::size_t n_shares = parallel ? static_cast<std::size_t>(nt) : 1;
-  std::vector<std::size_t> kick_share(n_shares + 1);
-  for (std::size_t c = 0; c <= n_shares; ++c)
-    kick_share[c] = force_share_.size() == n_shares + 1 ? force_share_[c] : c * n_moving / n_shares;
-  core::StealingShares kick_chunks(std::move(kick_share), flat_kick_chunk);
+  // (Serial: one call, nothing allocated, as in compute_forces.)
+  std::optional<core::StealingShares> kick_chunks;
+  if (flat_kicks && parallel) {
+    const auto n_shares = static_cast<std::size_t>(nt);
+    std::vector<std::size_t> kick_share(n_shares + 1);
+    for (std::size_t c = 0; c <= n_shares; ++c)
+      kick_share[c] = force_share_.size() == n_shares + 1 ? force_share_[c] : c * n_moving / n_shares;
+    kick_chunks.emplace(std::move(kick_share), flat_kick_chunk);
+  }
   auto kick_drift = [&](double& max_disp2) {
     if (flat_kicks) {
       const FlatKickArrays fk = flat_kick_arrays();
-      const std::size_t me = parallel ? static_cast<std::size_t>(omp_get_thread_num()) : 0;
-      kick_chunks.run(me, [&](std::size_t i0, std::size_t i1) {
+      if (!kick_chunks) {
+        max_disp2 = std::max(max_disp2, flat_half_kicks<true>(fk, 0, n_moving, dt));
+        return;
+      }
+      kick_chunks->run(static_cast<std::size_t>(omp_get_thread_num()), [&](std::size_t i0, std::size_t i1) {
         max_disp2 = std::max(max_disp2, flat_half_kicks<true>(fk, i0, i1, dt));
       });
       return;
