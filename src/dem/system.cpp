@@ -6,12 +6,10 @@
 #include <fmt/format.h>
 #include <limits>
 #include <numeric>
-#include <optional>
 #include <type_traits>
 #include <omp.h>
 
 #include "demcal/core/error.hpp"
-#include "demcal/core/stealing_shares.hpp"
 #include "demcal/dem/time_step.hpp"
 
 namespace demcal::dem {
@@ -1121,8 +1119,8 @@ void System::compute_forces(bool closing_kick) {
   // The shares are of equal work, not of equal rows: rows in cell order put a heap's dense bottom
   // on the first thread and its sparse top on the last (a funnel pour's second thread waited a
   // quarter of its time). A row weighs 2 + 4·(its pairs) + (its j sides), since a pair of its own
-  // costs the law (or the plain kernel, about 3/4 of a plain bed's pair cost, and its row sum) and
-  // a j side only a sum. Each loop then runs its shares with work stealing (core::StealingShares),
+  // costs its force (the plain kernel's, 52 % of a plain bed's step against 29 % for all the row
+  // sums in perf, or the general law's) and a j side only a sum. Each loop then runs its shares with work stealing (core::StealingShares),
   // which evens out what the weights miss and a vCPU that is slower for a while: with fixed equal
   // shares of pairs one thread's kernel took 65 % longer than the other's (perf).
   const bool parallel = n_rows >= parallel_threshold && nt > 1;
@@ -1142,22 +1140,18 @@ void System::compute_forces(bool closing_kick) {
       while (k < n_shares && sum >= total * static_cast<double>(k) / static_cast<double>(n_shares)) force_share_[k++] = r + 1;
     }
   }
-  // The plain kernel goes in chunks of 512 pairs, rows in chunks of 128. Only a team steals: a
-  // serial pass is one call over everything and allocates nothing (a falling seed's step costs a
-  // few µs, and the shares' allocations made the rebound test 35–50 % slower).
-  std::optional<core::StealingShares> kernel_chunks, row_chunks, j_side_chunks;
-  if (parallel) {
-    std::vector<std::size_t> pair_share(n_shares + 1);
-    for (std::size_t c = 0; c <= n_shares; ++c)
-      pair_share[c] = !plain ? 0 : force_share_[c] < n_rows ? row_start_[force_rows_[force_share_[c]]] : n_pairs;
-    kernel_chunks.emplace(std::move(pair_share), 512);
-    row_chunks.emplace(force_share_, 128);
-    j_side_chunks.emplace(force_share_, 128);
+  // The plain kernel goes in chunks of 512 pairs (those of the row shares), rows in chunks of 128;
+  // serial, each loop is one call over everything. Nothing is allocated here: a falling seed's step
+  // costs a few µs, and shares built anew at every step made the rebound test 35–50 % slower.
+  auto row_share = [&](std::size_t c) { return force_share_[c]; };
+  row_chunks_.reset(n_shares, 128, row_share);
+  if (plain) {
+    kernel_chunks_.reset(n_shares, 512, [&](std::size_t c) {
+      return force_share_[c] < n_rows ? std::size_t{row_start_[force_rows_[force_share_[c]]]} : n_pairs;
+    });
+  } else {
+    j_side_chunks_.reset(n_shares, 128, row_share);
   }
-  auto run_chunks = [](std::optional<core::StealingShares>& chunks, std::size_t me, std::size_t n_items, auto&& body) {
-    if (chunks) chunks->run(me, body);
-    else body(std::size_t{0}, n_items);
-  };
   // The plain kernel's j sides of particle i, added after its own row and walls (the order the
   // general law's pass 2 adds them in, so both give the same sums for the same pair forces).
   auto add_j_sides = [&](std::size_t i, Vec3& f, Vec3& t) {
@@ -1177,14 +1171,14 @@ void System::compute_forces(bool closing_kick) {
   auto passes = [&](double& worst, std::size_t& count, double& probe) {
     const std::size_t me = parallel ? static_cast<std::size_t>(omp_get_thread_num()) : 0;
     if (plain) {
-      run_chunks(kernel_chunks, me, n_pairs, [&](std::size_t p0, std::size_t p1) {
+      kernel_chunks_.run(me, [&](std::size_t p0, std::size_t p1) {
         // One material: the pair constants are the same in every lane (no gathers for them).
         if (table_.size() == 1) plain_hertz_pairs<true>(plain_in, p0, p1, worst, count);
         else plain_hertz_pairs<false>(plain_in, p0, p1, worst, count);
       });
 #pragma omp barrier
     }
-    run_chunks(row_chunks, me, n_rows, [&](std::size_t r0, std::size_t r1) {
+    row_chunks_.run(me, [&](std::size_t r0, std::size_t r1) {
       for (std::size_t r = r0; r < r1; ++r) {
         const std::size_t i = force_rows_[r];
         Vec3 f = Vec3::Zero(), t = Vec3::Zero();
@@ -1335,7 +1329,7 @@ void System::compute_forces(bool closing_kick) {
     if (plain) return;
     // Pass 2: the j sides, once every pair's slot is written.
 #pragma omp barrier
-    run_chunks(j_side_chunks, me, n_rows, [&](std::size_t r0, std::size_t r1) {
+    j_side_chunks_.run(me, [&](std::size_t r0, std::size_t r1) {
       for (std::size_t r = r0; r < r1; ++r) {
         const std::size_t i = force_rows_[r];
         Vec3 f = f_[i], t = t_[i];
@@ -1401,24 +1395,17 @@ void System::step() {
   // arithmetic; the two kicks were a sixth of a plain bed's step).
   const bool flat_kicks = bodies_.empty() && n_moving == x_.size() && !options_.air.enabled && !any_external_force_;
   // The flat kicks go over the force passes' shares (there rows are particles), so that a thread
-  // kicks and drifts the particles whose forces it summed.
-  // (Serial: one call, nothing allocated, as in compute_forces.)
-  std::optional<core::StealingShares> kick_chunks;
-  if (flat_kicks && parallel) {
-    const auto n_shares = static_cast<std::size_t>(nt);
-    std::vector<std::size_t> kick_share(n_shares + 1);
-    for (std::size_t c = 0; c <= n_shares; ++c)
-      kick_share[c] = force_share_.size() == n_shares + 1 ? force_share_[c] : c * n_moving / n_shares;
-    kick_chunks.emplace(std::move(kick_share), flat_kick_chunk);
+  // kicks and drifts the particles whose forces it summed; equal shares if those are not yet made.
+  if (flat_kicks) {
+    const std::size_t n_shares = parallel ? static_cast<std::size_t>(nt) : 1;
+    const bool rows = force_share_.size() == n_shares + 1 && force_share_.back() == n_moving;
+    kick_chunks_.reset(n_shares, flat_kick_chunk,
+                       [&](std::size_t c) { return rows ? force_share_[c] : c * n_moving / n_shares; });
   }
   auto kick_drift = [&](double& max_disp2) {
     if (flat_kicks) {
       const FlatKickArrays fk = flat_kick_arrays();
-      if (!kick_chunks) {
-        max_disp2 = std::max(max_disp2, flat_half_kicks<true>(fk, 0, n_moving, dt));
-        return;
-      }
-      kick_chunks->run(static_cast<std::size_t>(omp_get_thread_num()), [&](std::size_t i0, std::size_t i1) {
+      kick_chunks_.run(parallel ? static_cast<std::size_t>(omp_get_thread_num()) : 0, [&](std::size_t i0, std::size_t i1) {
         max_disp2 = std::max(max_disp2, flat_half_kicks<true>(fk, i0, i1, dt));
       });
       return;

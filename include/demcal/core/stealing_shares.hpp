@@ -3,9 +3,9 @@
 //
 // A thread thus mostly works on the share whose data it wrote last (when the shares match those of
 // the loops around it), yet a thread on a slower core ends no later than the rest: the two vCPUs of
-// this project's machines differ in speed by up to 2× for seconds at a time (perf: equal shares of
-// a DEM step's pairs took one thread 65 % longer), and with fixed shares the faster one waited at
-// the next barrier. The loop's iterations must be independent of each other; which thread runs a
+// this project's machines differ in speed for seconds at a time (perf: equal shares of a DEM step's
+// pairs took one thread 65 % longer), and with fixed shares the faster one waited at the next
+// barrier. The loop's iterations must be independent of each other; which thread runs a
 // chunk then changes no result. No equation: chunk k of share s is items
 // [b_s + k·c, min(b_{s+1}, b_s + (k+1)·c)) for share bounds b and chunk size c.
 #pragma once
@@ -13,6 +13,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -21,25 +22,43 @@ namespace demcal::core {
 
 class StealingShares {
  public:
+  StealingShares() = default;
   // Share s holds items [bounds[s], bounds[s + 1]) (bounds non-decreasing, at least two), in
   // chunks of `chunk` items (chunk ≥ 1).
-  StealingShares(std::vector<std::size_t> bounds, std::size_t chunk)
-      : bounds_(std::move(bounds)), chunk_(chunk), ends_(bounds_.size() < 2 ? 0 : bounds_.size() - 1) {
-    if (bounds_.size() < 2 || chunk_ == 0 || !std::is_sorted(bounds_.begin(), bounds_.end()))
-      throw std::invalid_argument("StealingShares: bounds must be at least two non-decreasing items and chunk ≥ 1");
-    for (std::size_t s = 0; s < ends_.size(); ++s) {
+  StealingShares(const std::vector<std::size_t>& bounds, std::size_t chunk) {
+    if (bounds.size() < 2) throw std::invalid_argument("StealingShares: bounds must be at least two items");
+    reset(bounds.size() - 1, chunk, [&](std::size_t s) { return bounds[s]; });
+  }
+  // Sets up the next loop: n_shares shares, share s holding items [bound(s), bound(s + 1)), in
+  // chunks of `chunk` items. The storage of earlier loops is reused, so a loop run at every step
+  // (the DEM force passes and kicks) allocates nothing once it has seen its share count; with one
+  // share, run() then makes a single call over everything.
+  template <class Bound>
+  void reset(std::size_t n_shares, std::size_t chunk, Bound&& bound) {
+    if (n_shares == 0 || chunk == 0) throw std::invalid_argument("StealingShares: needs a share and a chunk ≥ 1");
+    chunk_ = chunk;
+    bounds_.resize(n_shares + 1);
+    for (std::size_t s = 0; s <= n_shares; ++s) bounds_[s] = bound(s);
+    if (!std::is_sorted(bounds_.begin(), bounds_.end()))
+      throw std::invalid_argument("StealingShares: the bounds must not decrease");
+    if (n_shares > capacity_) {
+      ends_ = std::make_unique<Ends[]>(n_shares);
+      capacity_ = n_shares;
+    }
+    n_shares_ = n_shares;
+    for (std::size_t s = 0; s < n_shares; ++s) {
       if ((bounds_[s + 1] - bounds_[s] + chunk_ - 1) / chunk_ > UINT32_MAX)
         throw std::invalid_argument("StealingShares: more than 2^32 - 1 chunks in one share");
       ends_[s].packed.store(std::uint64_t{chunks(s)} << 32, std::memory_order_relaxed);
     }
   }
-  std::size_t shares() const { return ends_.size(); }
+  std::size_t shares() const { return n_shares_; }
   // Runs body(i0, i1) on every chunk that thread `me` (0 ≤ me < shares()) takes; every thread of
   // the team calls it once, and together they run every chunk exactly once. With one share it
   // runs the whole share in one call.
   template <class Body>
   void run(std::size_t me, Body&& body) {
-    const std::size_t n = ends_.size();
+    const std::size_t n = n_shares_;
     if (n == 1) {
       body(bounds_[0], bounds_[1]);
       return;
@@ -77,8 +96,8 @@ class StealingShares {
     std::atomic<std::uint64_t> packed{0};
   };
   std::vector<std::size_t> bounds_;
-  std::size_t chunk_;
-  std::vector<Ends> ends_;
+  std::size_t chunk_ = 1, n_shares_ = 0, capacity_ = 0;
+  std::unique_ptr<Ends[]> ends_;
 };
 
 }  // namespace demcal::core

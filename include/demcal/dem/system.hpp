@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "demcal/core/stealing_shares.hpp"
 #include "demcal/dem/clump.hpp"
 #include "demcal/dem/contact_law.hpp"
 #include "demcal/dem/drag.hpp"
@@ -404,6 +405,9 @@ private:
   std::size_t rebuilds_ = 0;
   std::size_t reorders_ = 0;
   std::size_t next_reorder_rebuild_ = 1;
+  // The work-stealing shares of the step's loops (plain kernel, row sums, pass 2, opening flat
+  // kick), reset at every step and kept so that a step allocates nothing.
+  core::StealingShares kernel_chunks_, row_chunks_, j_side_chunks_, kick_chunks_;
   // Instability found during a parallel loop, reported afterwards.
   double worst_overlap_ratio_ = 0.0;
   bool non_finite_ = false;
