@@ -819,11 +819,34 @@ void System::rebuild_neighbours() {
     return std::clamp(static_cast<int>((p[a] - lo[a]) / cell[a]), 0, nc[a] - 1);
   };
   const std::size_t ncell = static_cast<std::size_t>(nc[0]) * nc[1] * nc[2];
+  // Cell index order: axis ax[0] fastest, ax[2] slowest. In cell order the threads' shares are
+  // slabs across the slowest axis, so that axis is the one whose cross-section (twice it if
+  // periodic: a slab then has two faces with the other share) holds the fewest cells: fewer pairs
+  // span two threads' particles. A 25 × 25 × 8-cell periodic bed is cut along x (2 × 200 cells)
+  // rather than z (625); a heap on a floor, taller than wide, is still cut along z.
+  std::array<int, 3> ax{0, 1, 2};
+  {
+    auto faces = [&](int a) {
+      return static_cast<double>(ncell) / nc[a] * (periodic_[a] ? 2.0 : 1.0);
+    };
+    int slow = 2;
+    for (int a : {1, 0})
+      if (faces(a) < faces(slow)) slow = a;
+    const int o1 = (slow + 1) % 3, o2 = (slow + 2) % 3;
+    // The smaller of the other two fastest: a cell's neighbours then sit fewer cells away.
+    ax = nc[o1] <= nc[o2] ? std::array<int, 3>{o1, o2, slow} : std::array<int, 3>{o2, o1, slow};
+  }
+  const std::size_t stride1 = static_cast<std::size_t>(nc[ax[0]]), stride2 = stride1 * nc[ax[1]];
+  auto cell_index = [&](const int* c) {
+    return static_cast<std::size_t>(c[ax[0]]) + stride1 * c[ax[1]] + stride2 * c[ax[2]];
+  };
   // visit(cell index, s) for each of the 27 cells around cell c0 (fewer at a non-periodic edge),
   // s the periodic shift of that cell's image per axis.
   auto for_each_neighbour_cell = [&](std::uint32_t c0, auto&& visit) {
-    const int ci[3] = {static_cast<int>(c0 % nc[0]), static_cast<int>((c0 / nc[0]) % nc[1]),
-                       static_cast<int>(c0 / (static_cast<std::size_t>(nc[0]) * nc[1]))};
+    int ci[3];
+    ci[ax[0]] = static_cast<int>(c0 % stride1);
+    ci[ax[1]] = static_cast<int>((c0 / stride1) % nc[ax[1]]);
+    ci[ax[2]] = static_cast<int>(c0 / stride2);
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
@@ -838,13 +861,14 @@ void System::rebuild_neighbours() {
             s[a] = c[a] < 0 ? -1 : 1;
             c[a] -= s[a] * nc[a];
           }
-          if (!skip) visit(c[0] + nc[0] * (c[1] + static_cast<std::size_t>(nc[1]) * c[2]), s);
+          if (!skip) visit(cell_index(c), s);
         }
   };
   std::vector<std::uint32_t> cell_of(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 p = binned(i);
-    cell_of[i] = static_cast<std::uint32_t>(cell_coord(p, 0) + nc[0] * (cell_coord(p, 1) + nc[1] * cell_coord(p, 2)));
+    const int c[3] = {cell_coord(p, 0), cell_coord(p, 1), cell_coord(p, 2)};
+    cell_of[i] = static_cast<std::uint32_t>(cell_index(c));
   }
   // Two cell lists: every particle, and those in no kinematic group. A group member's row needs only
   // partners outside groups, so a glued bed's rows scan the few moving bodies, not the bed. The
@@ -865,7 +889,7 @@ void System::rebuild_neighbours() {
   };
   if (options_.reorder_interval > 0 && n >= options_.reorder_min_particles && rebuilds_ >= next_reorder_rebuild_) {
     next_reorder_rebuild_ = rebuilds_ + static_cast<std::size_t>(options_.reorder_interval);
-    // Cell order (x fastest), a clump at the cell of the first of its members met in that order.
+    // Cell order (ax[0] fastest), a clump at the cell of the first of its members met in that order.
     bin(all_cells_, false);
     std::vector<std::uint32_t> order;
     order.reserve(n);
