@@ -107,12 +107,61 @@ double flat_half_kicks(const FlatKickArrays& a, std::size_t i0, std::size_t i1, 
   return result;
 }
 
+// The plain Hertz–Mindlin law on one contact, each step a select (no branch), so that a loop over
+// contacts calling it vectorises: F = (4/3 E*·a·δ − η_n v_n) n + F_t with a = √(R*δ),
+// η_n = factor·√(2E*·a·m*), F_t = −8G*a·δ_t − η_t v_t capped at μ_s·F_el [N], as mindlin_tangential
+// and rotate_into_plane, written out per component. u is the contact point's relative velocity,
+// (sx, sy, sz) the spring δ_t before the step [m]; the result holds the force on i, n × F_t (its
+// moment per unit lever) and the spring after the step, all zero out of contact (on = false).
+struct PlainContact {
+  double fx, fy, fz, mx, my, mz, sx, sy, sz;
+};
+[[gnu::always_inline]] inline PlainContact plain_hertz_law(const PairConstants& pc, bool on, double overlap, double r_eff,
+                                                          double m_eff, double nx, double ny, double nz, double ux,
+                                                          double uy, double uz, double sx, double sy, double sz,
+                                                          double dt) {
+  const double e_star = pc.e_star;
+  const double a = std::sqrt(r_eff * overlap);  // contact radius
+  const double f_el = 4.0 / 3.0 * e_star * a * overlap;
+  const double vn = ux * nx + uy * ny + uz * nz;
+  const double eta_n = pc.damping_factor * std::sqrt(2.0 * e_star * a * m_eff);
+  const double tx = ux - vn * nx, ty = uy - vn * ny, tz = uz - vn * nz;
+  // rotate_into_plane: project δ_t onto the contact plane and restore its length, here by the
+  // exact factor √(|δ_t|²/|δ_t − (n·δ_t)n|²) (a vector loop evaluates every branch of the
+  // scalar law's series-or-exact choice, so the series would only add a division).
+  const double before = sx * sx + sy * sy + sz * sz;
+  const double c = nx * sx + ny * sy + nz * sz;
+  sx -= c * nx, sy -= c * ny, sz -= c * nz;
+  const double after = sx * sx + sy * sy + sz * sz;
+  const double restore = after > 0.0 ? std::sqrt(before / (after > 0.0 ? after : 1.0)) : 1.0;
+  sx = sx * restore + tx * dt, sy = sy * restore + ty * dt, sz = sz * restore + tz * dt;
+  const double s_t = 8.0 * pc.g_star * a, eta_t = eta_n * pc.tangential_damping_ratio;
+  const double f_max = pc.params.static_friction * f_el;
+  double fx = -s_t * sx - eta_t * tx, fy = -s_t * sy - eta_t * ty, fz = -s_t * sz - eta_t * tz;
+  const double f2 = fx * fx + fy * fy + fz * fz;
+  // Slip: cap |F_t| at μ_s·F_el and reset the spring so that spring + dashpot equal the cap.
+  // (Folding these two divisions into one reciprocal makes GCC 12 put the stores below under
+  // branches, and then not vectorise the loop at all.)
+  const bool slip = f2 > f_max * f_max;
+  const double cap = slip ? f_max / std::sqrt(slip ? f2 : 1.0) : 1.0;
+  const double inv_st = 1.0 / (s_t > 0.0 ? s_t : 1.0);
+  fx *= cap, fy *= cap, fz *= cap;
+  // Selects into locals, then one plain store each: a store inside a ?: becomes a masked
+  // strided store, which GCC cannot vectorise.
+  const double s_new_x = on ? (slip ? -(fx + eta_t * tx) * inv_st : sx) : 0.0;
+  const double s_new_y = on ? (slip ? -(fy + eta_t * ty) * inv_st : sy) : 0.0;
+  const double s_new_z = on ? (slip ? -(fz + eta_t * tz) * inv_st : sz) : 0.0;
+  const double fn = on ? f_el - eta_n * vn : 0.0;
+  fx = on ? fx : 0.0, fy = on ? fy : 0.0, fz = on ? fz : 0.0;
+  return PlainContact{fn * nx + fx, fn * ny + fy, fn * nz + fz,
+                      ny * fz - nz * fy, nz * fx - nx * fz, nx * fy - ny * fx,  // the normal part has no moment
+                      s_new_x, s_new_y, s_new_z};
+}
+
 // The plain Hertz–Mindlin pair kernel (no JKR, e(v) or rolling in any pair) over pairs [p0, p1),
 // vectorised across pairs: each pair reads only its two particles and writes only its own outputs,
-// so the loop has no dependence between iterations and no branch (every condition is a select).
-// The law is mindlin_tangential's and rotate_into_plane's, written out per component so that GCC
-// turns it into gathers and masked lanes: F = (4/3 E*·a·δ − η_n v_n) n + F_t with a = √(R*δ),
-// η_n = factor·√(2E*·a·m*), F_t = −8G*a·δ_t − η_t v_t capped at μ_s·F_el [N].
+// so the loop has no dependence between iterations and no branch (every condition is a select):
+// GCC turns it into gathers and masked lanes. The law is plain_hertz_law.
 // Output per pair (System::PlainPairResult, one cache line): the force on i, n × F_t (its moment
 // per unit lever) and the overlap δ, so the row sums can form the levers R − δ/2 themselves; a pair
 // out of contact writes zeros and a zero spring (so this kernel needs no pair_active_ flags).
@@ -185,9 +234,6 @@ void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1
     const double m_eff = ims > 0.0 ? sum * q : 0.0;
     const double nx = dx * inv_dist, ny = dy * inv_dist, nz = dz * inv_dist;
     const PairConstants& pc = table[one_material ? 0 : material[i] * n_materials + material[j]];
-    const double e_star = pc.e_star;
-    const double a = std::sqrt(r_eff * overlap);  // contact radius
-    const double f_el = 4.0 / 3.0 * e_star * a * overlap;
     const double lever_i = ri - 0.5 * overlap, lever_j = rj - 0.5 * overlap;
     // v_rel = v_i − v_j − (l_i ω_i + l_j ω_j) × n
     const double lx = lever_i * w[3 * i] + lever_j * w[3 * j];
@@ -196,47 +242,18 @@ void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1
     const double ux = v[3 * i] - v[3 * j] - (ly * nz - lz * ny);
     const double uy = v[3 * i + 1] - v[3 * j + 1] - (lz * nx - lx * nz);
     const double uz = v[3 * i + 2] - v[3 * j + 2] - (lx * ny - ly * nx);
-    const double vn = ux * nx + uy * ny + uz * nz;
-    const double eta_n = pc.damping_factor * std::sqrt(2.0 * e_star * a * m_eff);
-    const double tx = ux - vn * nx, ty = uy - vn * ny, tz = uz - vn * nz;
-    // rotate_into_plane: project δ_t onto the contact plane and restore its length, here by the
-    // exact factor √(|δ_t|²/|δ_t − (n·δ_t)n|²) (a vector loop evaluates every branch of the
-    // scalar law's series-or-exact choice, so the series would only add a division).
-    double sx = sp_in[3 * p], sy = sp_in[3 * p + 1], sz = sp_in[3 * p + 2];
-    const double before = sx * sx + sy * sy + sz * sz;
-    const double c = nx * sx + ny * sy + nz * sz;
-    sx -= c * nx, sy -= c * ny, sz -= c * nz;
-    const double after = sx * sx + sy * sy + sz * sz;
-    const double restore = after > 0.0 ? std::sqrt(before / (after > 0.0 ? after : 1.0)) : 1.0;
-    sx = sx * restore + tx * dt, sy = sy * restore + ty * dt, sz = sz * restore + tz * dt;
-    const double s_t = 8.0 * pc.g_star * a, eta_t = eta_n * pc.tangential_damping_ratio;
-    const double f_max = pc.params.static_friction * f_el;
-    double fx = -s_t * sx - eta_t * tx, fy = -s_t * sy - eta_t * ty, fz = -s_t * sz - eta_t * tz;
-    const double f2 = fx * fx + fy * fy + fz * fz;
-    // Slip: cap |F_t| at μ_s·F_el and reset the spring so that spring + dashpot equal the cap.
-    // (Folding these two divisions into one reciprocal makes GCC 12 put the stores below under
-    // branches, and then not vectorise the loop at all.)
-    const bool slip = f2 > f_max * f_max;
-    const double cap = slip ? f_max / std::sqrt(slip ? f2 : 1.0) : 1.0;
-    const double inv_st = 1.0 / (s_t > 0.0 ? s_t : 1.0);
-    fx *= cap, fy *= cap, fz *= cap;
-    // Selects into locals, then one plain store each: a store inside a ?: becomes a masked
-    // strided store, which GCC cannot vectorise.
-    const double s_new_x = on ? (slip ? -(fx + eta_t * tx) * inv_st : sx) : 0.0;
-    const double s_new_y = on ? (slip ? -(fy + eta_t * ty) * inv_st : sy) : 0.0;
-    const double s_new_z = on ? (slip ? -(fz + eta_t * tz) * inv_st : sz) : 0.0;
-    sp[3 * p] = s_new_x;
-    sp[3 * p + 1] = s_new_y;
-    sp[3 * p + 2] = s_new_z;
-    const double fn = on ? f_el - eta_n * vn : 0.0;
-    fx = on ? fx : 0.0, fy = on ? fy : 0.0, fz = on ? fz : 0.0;
+    const PlainContact c = plain_hertz_law(pc, on, overlap, r_eff, m_eff, nx, ny, nz, ux, uy, uz, sp_in[3 * p],
+                                           sp_in[3 * p + 1], sp_in[3 * p + 2], dt);
+    sp[3 * p] = c.sx;
+    sp[3 * p + 1] = c.sy;
+    sp[3 * p + 2] = c.sz;
     // All 8 doubles of the line, so GCC stores them as whole vectors (a gap would make it scatter).
-    out[8 * p] = fn * nx + fx;
-    out[8 * p + 1] = fn * ny + fy;
-    out[8 * p + 2] = fn * nz + fz;
-    out[8 * p + 3] = ny * fz - nz * fy;  // n × F_t: the normal part has no moment
-    out[8 * p + 4] = nz * fx - nx * fz;
-    out[8 * p + 5] = nx * fy - ny * fx;
+    out[8 * p] = c.fx;
+    out[8 * p + 1] = c.fy;
+    out[8 * p + 2] = c.fz;
+    out[8 * p + 3] = c.mx;
+    out[8 * p + 4] = c.my;
+    out[8 * p + 5] = c.mz;
     out[8 * p + 6] = overlap;
     out[8 * p + 7] = 0.0;
     cb += on;
