@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <random>
+#include <tuple>
 
 #include "demcal/core/error.hpp"
 #include "demcal/dem/system.hpp"
@@ -203,6 +204,44 @@ TEST_CASE("1 and 2 threads give the same run (periodic, floor; JKR and type C, a
     CHECK(dx == 0.0);
     CHECK(dv == 0.0);
   }
+}
+
+TEST_CASE("a non-finite state stops the run at its first step, naming the particle") {
+  // Two spheres at the same point have no contact normal (0/0): their forces, and then their
+  // velocities, are NaN. A gas of 343 around them puts the system above the parallel threshold, so
+  // every path that probes for it is run: the closing kick fused into the force passes (the plain
+  // kernel and the general law; serial, and per chunk on 2 threads) and the per-particle kick that
+  // an external force selects. Each must stop the run: the largest overlap alone does not see a NaN.
+  PairParams plain;
+  PairParams jkr;
+  jkr.normal = NormalModel::jkr;
+  jkr.surface_energy = 0.3;
+  jkr.rolling = RollingModel::constant_torque;
+  jkr.rolling_friction = 0.1;
+  for (const auto& [name, p, external] : {std::tuple{"plain kernel, fused kick", plain, false},
+                                           std::tuple{"general law, fused kick", jkr, false},
+                                           std::tuple{"per-particle kick", plain, true}})
+    for (const int threads : {1, 2}) {
+      CAPTURE(name);
+      CAPTURE(threads);
+      System s = make_system(p);
+      s.set_threads(threads);
+      add_gas(s, 7, 3 * R, 0.1, 5);
+      const Vec3 spot(0.0, 0.0, 12 * R);  // outside the gas
+      const std::size_t a = s.add_sphere(SphereSpec{spot, Vec3::Zero(), Vec3::Zero(), R, 0});
+      s.add_sphere(SphereSpec{spot, Vec3::Zero(), Vec3::Zero(), R, 0});
+      if (external) s.set_external_force(0, Vec3(0, 0, 1e-9));
+      s.set_time_step(0.2 * s.rayleigh_time());
+      try {
+        s.run(1);
+        FAIL("expected an instability");
+      } catch (const InstabilityError& e) {
+        const std::string m = e.what();
+        CHECK(m.find("non-finite") != std::string::npos);
+        CHECK(m.find(fmt::format("particle {} ", a)) != std::string::npos);
+        CHECK(m.find("t = ") != std::string::npos);
+      }
+    }
 }
 
 TEST_CASE("bad input and instabilities are clear errors") {
