@@ -171,3 +171,60 @@ TEST_CASE("renumbering in cell order: messages name particles by their index, no
     CHECK(what.find("particle 0 ") != std::string::npos);
   }
 }
+
+TEST_CASE("the neighbour search finds every contact whichever axis the cell order makes slowest") {
+  // The cell index's slowest axis is the one of smallest cross-section (doubled if periodic): a
+  // slab long along x, y or z, periodic along it or not, puts each axis there in turn. Its spheres
+  // are renumbered by cell at every build and jittered so that about half the lattice's neighbours
+  // overlap; after one step the contact count must equal a brute-force count over all pairs (with
+  // periodic images).
+  for (int axis = 0; axis < 3; ++axis)
+    for (const bool periodic : {false, true}) {
+      CAPTURE(axis);
+      CAPTURE(periodic);
+      InteractionTable t({Material{"grain", 3e7, 0.3, 1800}});
+      t.set_pair(0, 0, PairParams{});
+      SystemOptions o;
+      o.reorder_interval = 1;
+      o.reorder_min_particles = 0;
+      o.gravity = Vec3::Zero();
+      System s(std::move(t), o);
+      const int long_side = 24, side1 = 3, side2 = 5;  // unequal, so that the two fast axes differ too
+      const double a = 2.0 * R;  // lattice spacing: touching spheres, then jittered [m]
+      if (periodic) s.set_periodic(axis, -0.5 * a, (long_side - 0.5) * a);
+      std::mt19937_64 rng(11 + axis);
+      std::uniform_real_distribution<double> jitter(-0.02 * R, 0.02 * R);
+      std::vector<Vec3> sites;
+      for (int i = 0; i < long_side; ++i)
+        for (int j = 0; j < side1; ++j)
+          for (int k = 0; k < side2; ++k) {
+            Vec3 x;
+            x[axis] = i * a;
+            x[(axis + 1) % 3] = j * a;
+            x[(axis + 2) % 3] = k * a;
+            sites.push_back(x + Vec3(jitter(rng), jitter(rng), jitter(rng)));
+          }
+      std::shuffle(sites.begin(), sites.end(), std::mt19937_64(5));
+      for (const Vec3& x : sites) {
+        SphereSpec sp;
+        sp.position = x;
+        sp.radius = R;
+        s.add_sphere(sp);
+      }
+      s.set_time_step_fraction(0.05);
+      s.run(1);
+      REQUIRE(s.reorders() >= 1);
+      const double len = long_side * a;
+      std::size_t overlapping = 0;
+      for (std::size_t i = 0; i < s.size(); ++i)
+        for (std::size_t j = i + 1; j < s.size(); ++j) {
+          Vec3 d = s.position(i) - s.position(j);
+          if (periodic) d[axis] -= len * std::round(d[axis] / len);
+          overlapping += d.norm() < 2.0 * R;
+        }
+      MESSAGE(fmt::format("slab along axis {}{}: {} contacts, {} by brute force", axis, periodic ? ", periodic" : "",
+                          s.contact_count(), overlapping));
+      CHECK(overlapping > s.size() / 2);  // the test has contacts to miss
+      CHECK(s.contact_count() == overlapping);
+    }
+}
