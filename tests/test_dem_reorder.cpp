@@ -123,6 +123,28 @@ void compare(bool cohesive, bool periodic, int clumps, long steps) {
   // spring round moved the grains by 1e-7 R (periodic bed) and 2e-4 R (heap).
   CHECK(worst < 1e-9 * R);
 }
+// Equal grains without gravity, renumbered at every neighbour build.
+System renumbered_at_every_build() {
+  InteractionTable t({Material{"grain", 3e7, 0.3, 1800}});
+  t.set_pair(0, 0, PairParams{});
+  SystemOptions o;
+  o.reorder_interval = 1;
+  o.reorder_min_particles = 0;
+  o.gravity = Vec3::Zero();
+  return System(std::move(t), o);
+}
+
+// Adds spheres of radius R at the sites in a random order; returns the sites in that order.
+std::vector<Vec3> add_shuffled(System& s, std::vector<Vec3> sites, std::uint64_t seed) {
+  std::shuffle(sites.begin(), sites.end(), std::mt19937_64(seed));
+  for (const Vec3& x : sites) {
+    SphereSpec sp;
+    sp.position = x;
+    sp.radius = R;
+    s.add_sphere(sp);
+  }
+  return sites;
+}
 }  // namespace
 
 TEST_CASE("renumbering in cell order: a cohesive heap with clumps and a glued patch moves as if never renumbered") {
@@ -134,24 +156,12 @@ TEST_CASE("renumbering in cell order: a plain Hertz-Mindlin periodic bed moves a
 }
 
 TEST_CASE("renumbering in cell order: messages name particles by their index, not their slot") {
-  InteractionTable t({Material{"grain", 3e7, 0.3, 1800}});
-  t.set_pair(0, 0, PairParams{});
-  SystemOptions o;
-  o.reorder_interval = 1;
-  o.reorder_min_particles = 0;
-  o.gravity = Vec3::Zero();
-  System s(std::move(t), o);
-  std::vector<Vec3> sites;  // a sparse lattice added in random order: no contacts
+  System s = renumbered_at_every_build();
+  std::vector<Vec3> lattice;  // a sparse lattice added in random order: no contacts
   for (int k = 0; k < 8; ++k)
     for (int j = 0; j < 8; ++j)
-      for (int i = 0; i < 8; ++i) sites.emplace_back(4.0 * R * i, 4.0 * R * j, 4.0 * R * k);
-  std::shuffle(sites.begin(), sites.end(), std::mt19937_64(3));
-  for (const Vec3& x : sites) {
-    SphereSpec sp;
-    sp.position = x;
-    sp.radius = R;
-    s.add_sphere(sp);
-  }
+      for (int i = 0; i < 8; ++i) lattice.emplace_back(4.0 * R * i, 4.0 * R * j, 4.0 * R * k);
+  const std::vector<Vec3> sites = add_shuffled(s, lattice, 3);
   s.set_time_step_fraction(0.2);
   s.run(2);
   REQUIRE(s.reorders() == 1);  // the first build renumbered, and the order stays
@@ -182,13 +192,7 @@ TEST_CASE("the neighbour search finds every contact whichever axis the cell orde
     for (const bool periodic : {false, true}) {
       CAPTURE(axis);
       CAPTURE(periodic);
-      InteractionTable t({Material{"grain", 3e7, 0.3, 1800}});
-      t.set_pair(0, 0, PairParams{});
-      SystemOptions o;
-      o.reorder_interval = 1;
-      o.reorder_min_particles = 0;
-      o.gravity = Vec3::Zero();
-      System s(std::move(t), o);
+      System s = renumbered_at_every_build();
       const int long_side = 24, side1 = 3, side2 = 5;  // unequal, so that the two fast axes differ too
       const double a = 2.0 * R;  // lattice spacing: touching spheres, then jittered [m]
       if (periodic) s.set_periodic(axis, -0.5 * a, (long_side - 0.5) * a);
@@ -204,13 +208,7 @@ TEST_CASE("the neighbour search finds every contact whichever axis the cell orde
             x[(axis + 2) % 3] = k * a;
             sites.push_back(x + Vec3(jitter(rng), jitter(rng), jitter(rng)));
           }
-      std::shuffle(sites.begin(), sites.end(), std::mt19937_64(5));
-      for (const Vec3& x : sites) {
-        SphereSpec sp;
-        sp.position = x;
-        sp.radius = R;
-        s.add_sphere(sp);
-      }
+      add_shuffled(s, sites, 5);
       s.set_time_step_fraction(0.05);
       s.run(1);
       REQUIRE(s.reorders() >= 1);
