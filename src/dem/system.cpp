@@ -839,8 +839,8 @@ void System::rebuild_neighbours() {
   // Cell index order: axis ax[0] fastest, ax[2] slowest. In cell order the threads' shares are
   // slabs across the slowest axis, so that axis is the one whose cross-section (twice it if
   // periodic: a slab then has two faces with the other share) holds the fewest cells: fewer pairs
-  // span two threads' particles. A 25 × 25 × 8-cell periodic bed is cut along x (2 × 200 cells)
-  // rather than z (625); a heap on a floor, taller than wide, is still cut along z.
+  // span two threads' particles. A 25 × 25 × 8-cell bed periodic in x and y is cut along y (x ties;
+  // 2 × 200 cells) rather than z (625); a heap on a floor, taller than wide, is still cut along z.
   std::array<int, 3> ax{0, 1, 2};
   {
     auto faces = [&](int a) {
