@@ -53,6 +53,17 @@ void add_gas(System& s, int per_side, double spacing, double speed, unsigned see
       }
 }
 
+// The message of the InstabilityError that `steps` more steps of s must throw (a failed check if none).
+std::string instability_message(System& s, long steps) {
+  try {
+    s.run(steps);
+  } catch (const InstabilityError& e) {
+    return e.what();
+  }
+  FAIL("expected an instability");
+  return "";
+}
+
 double total_energy(const System& s) {
   return s.kinetic_energy() + s.rotational_energy() + s.gravitational_energy() + s.elastic_energy();
 }
@@ -232,15 +243,10 @@ TEST_CASE("a non-finite state stops the run at its first step, naming the partic
       s.add_sphere(SphereSpec{spot, Vec3::Zero(), Vec3::Zero(), R, 0});
       if (external) s.set_external_force(0, Vec3(0, 0, 1e-9));
       s.set_time_step(0.2 * s.rayleigh_time());
-      try {
-        s.run(1);
-        FAIL("expected an instability");
-      } catch (const InstabilityError& e) {
-        const std::string m = e.what();
-        CHECK(m.find("non-finite") != std::string::npos);
-        CHECK(m.find(fmt::format("particle {} ", a)) != std::string::npos);
-        CHECK(m.find("t = ") != std::string::npos);
-      }
+      const std::string m = instability_message(s, 1);
+      CHECK(m.find("non-finite") != std::string::npos);
+      CHECK(m.find(fmt::format("particle {} ", a)) != std::string::npos);
+      CHECK(m.find("t = ") != std::string::npos);
     }
 }
 
@@ -272,13 +278,8 @@ TEST_CASE("bad input and instabilities are clear errors") {
   f.add_sphere(SphereSpec{Vec3(-1.1 * R, 0, 0), Vec3(200, 0, 0), Vec3::Zero(), R, 0});
   f.add_sphere(SphereSpec{Vec3(1.1 * R, 0, 0), Vec3(-200, 0, 0), Vec3::Zero(), R, 0});
   f.set_time_step(0.5 * f.rayleigh_time());
-  try {
-    f.run(1000);
-    FAIL("expected instability");
-  } catch (const InstabilityError& e) {
-    const std::string m = e.what();
-    MESSAGE(m);
-    CHECK(m.find("particles 0 and 1") != std::string::npos);
-    CHECK(m.find("t = ") != std::string::npos);
-  }
+  const std::string m = instability_message(f, 1000);
+  MESSAGE(m);
+  CHECK(m.find("particles 0 and 1") != std::string::npos);
+  CHECK(m.find("t = ") != std::string::npos);
 }

@@ -1161,9 +1161,10 @@ void System::compute_forces(bool closing_kick) {
   // on the first thread and its sparse top on the last (a funnel pour's second thread waited a
   // quarter of its time). A row weighs 2 + 4·(its pairs) + (its j sides), since a pair of its own
   // costs its force (the plain kernel's, 52 % of a plain bed's step against 29 % for all the row
-  // sums in perf, or the general law's) and a j side only a sum. Each loop then runs its shares with work stealing (core::StealingShares),
-  // which evens out what the weights miss and a vCPU that is slower for a while: with fixed equal
-  // shares of pairs one thread's kernel took 65 % longer than the other's (perf).
+  // sums in perf, or the general law's) and a j side only a sum. Each loop then runs its shares
+  // with work stealing (core::StealingShares), which evens out what the weights miss and a vCPU
+  // that is slower for a while: with fixed equal shares of pairs one thread's kernel took 65 %
+  // longer than the other's (perf).
   const bool parallel = n_rows >= parallel_threshold && nt > 1;
   const std::size_t n_shares = parallel ? static_cast<std::size_t>(nt) : 1;
   if (force_share_.size() != n_shares + 1) {

@@ -47,9 +47,9 @@ class StealingShares {
     }
     n_shares_ = n_shares;
     for (std::size_t s = 0; s < n_shares; ++s) {
-      if ((bounds_[s + 1] - bounds_[s] + chunk_ - 1) / chunk_ > UINT32_MAX)
-        throw std::invalid_argument("StealingShares: more than 2^32 - 1 chunks in one share");
-      ends_[s].packed.store(std::uint64_t{chunks(s)} << 32, std::memory_order_relaxed);
+      const std::size_t n_chunks = (bounds_[s + 1] - bounds_[s] + chunk_ - 1) / chunk_;
+      if (n_chunks > UINT32_MAX) throw std::invalid_argument("StealingShares: more than 2^32 - 1 chunks in one share");
+      ends_[s].packed.store(std::uint64_t{n_chunks} << 32, std::memory_order_relaxed);
     }
   }
   std::size_t shares() const { return n_shares_; }
@@ -72,9 +72,6 @@ class StealingShares {
   }
 
  private:
-  std::uint32_t chunks(std::size_t s) const {
-    return static_cast<std::uint32_t>((bounds_[s + 1] - bounds_[s] + chunk_ - 1) / chunk_);
-  }
   std::size_t begin(std::size_t s, std::uint32_t k) const { return bounds_[s] + k * chunk_; }
   std::size_t end(std::size_t s, std::uint32_t k) const { return std::min(bounds_[s + 1], begin(s, k) + chunk_); }
   // Takes share s's front (or back) chunk k, if any is left. The chunks' results are published by
