@@ -10,6 +10,7 @@
 #include <omp.h>
 
 #include "demcal/core/error.hpp"
+#include "demcal/dem/pair_block.hpp"
 #include "demcal/dem/time_step.hpp"
 
 namespace demcal::dem {
@@ -159,22 +160,15 @@ struct PlainContact {
 }
 
 // The plain Hertz–Mindlin pair kernel (no JKR, e(v) or rolling in any pair) over pairs [p0, p1),
-// vectorised across pairs: each pair reads only its two particles and writes only its own outputs,
-// so the loop has no dependence between iterations and no branch (every condition is a select):
-// GCC turns it into gathers and masked lanes. The law is plain_hertz_law.
+// vectorised across pairs: each pair reads only its own inputs (copied into a PairBlock, so that
+// the reads are unit-stride, not gathers) and writes only its own outputs, so the loop has no
+// dependence between iterations and no branch (every condition is a select). The law is
+// plain_hertz_law.
 // Output per pair (System::PlainPairResult, one cache line): the force on i, n × F_t (its moment
 // per unit lever) and the overlap δ, so the row sums can form the levers R − δ/2 themselves; a pair
 // out of contact writes zeros and a zero spring (so this kernel needs no pair_active_ flags).
 struct PlainPairInputs {
-  const std::uint32_t* __restrict pi;
-  const std::uint32_t* __restrict pj;
-  const std::uint32_t* __restrict shift_code;  // image code per pair
-  const double* __restrict shifts;  // 27 image shifts, 3 components each [m]
-  const double* __restrict x;       // positions, 3 per particle [m]
-  const double* __restrict v;       // velocities [m/s]
-  const double* __restrict w;       // angular velocities [rad/s]
-  const double* __restrict radius;
-  const double* __restrict inv_mass;
+  PairBlockSource pairs;
   const std::uint32_t* __restrict material;
   const PairConstants* __restrict table;
   std::size_t n_materials;
@@ -185,36 +179,23 @@ struct PlainPairInputs {
   double* __restrict spring_out;
   double* __restrict out;  // 8 per pair: PlainPairResult's fields in order
 };
-template <bool one_material>
-void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1, double& worst,
-                       std::size_t& count) {
+// A block's contact geometry (plain_hertz_geometry's output): unit normal n, the contact point's
+// relative velocity u, overlap δ (0 out of contact), R* and m*.
+struct PairGeometry {
+  alignas(64) double nx[PairBlock::capacity], ny[PairBlock::capacity], nz[PairBlock::capacity];
+  alignas(64) double ux[PairBlock::capacity], uy[PairBlock::capacity], uz[PairBlock::capacity];
+  alignas(64) double overlap[PairBlock::capacity], r_eff[PairBlock::capacity], m_eff[PairBlock::capacity];
+};
+// The kernel is two loops, geometry then law, because one loop's body (~400 vector instructions
+// per 8 pairs, with 5 square roots and 4 divisions in one dependence chain) fills the core's
+// reorder window: the next pairs' work could not start while a chain waited on its roots.
+inline void plain_hertz_geometry(const PairBlock& b, std::size_t n, PairGeometry& g, double& worst) {
   double wb = worst;
-  std::size_t cb = 0;
-  // Local copies, so that the loop's stores cannot alias the struct's pointers (GCC then keeps them in registers).
-  const std::uint32_t* __restrict pi = in.pi;
-  const std::uint32_t* __restrict pj = in.pj;
-  const std::uint32_t* __restrict shift_code = in.shift_code;
-  const double* __restrict shifts = in.shifts;
-  const double* __restrict x = in.x;
-  const double* __restrict v = in.v;
-  const double* __restrict w = in.w;
-  const double* __restrict radius = in.radius;
-  const double* __restrict inv_mass = in.inv_mass;
-  const std::uint32_t* __restrict material = in.material;
-  const PairConstants* __restrict table = in.table;
-  const std::size_t n_materials = in.n_materials;
-  const double dt = in.dt;
-  double* __restrict out = in.out;
-  const double* __restrict sp_in = in.spring_in;
-  double* __restrict sp = in.spring_out;
-#pragma omp simd reduction(max : wb) reduction(+ : cb)
-  for (std::size_t p = p0; p < p1; ++p) {
-    const std::size_t i = pi[p], j = pj[p], s = shift_code[p];
-    const double dx = x[3 * i] - x[3 * j] - shifts[3 * s];
-    const double dy = x[3 * i + 1] - x[3 * j + 1] - shifts[3 * s + 1];
-    const double dz = x[3 * i + 2] - x[3 * j + 2] - shifts[3 * s + 2];
+#pragma omp simd reduction(max : wb)
+  for (std::size_t p = 0; p < n; ++p) {
+    const double dx = b.dx[p], dy = b.dy[p], dz = b.dz[p];
     const double dist2 = dx * dx + dy * dy + dz * dz;
-    const double ri = radius[i], rj = radius[j], sum = ri + rj;
+    const double ri = b.ri[p], rj = b.rj[p], sum = ri + rj;
     const double dist = std::sqrt(dist2);
     const bool on = sum - dist > 0.0;  // one comparison: a && of two would put the loop's loads under a branch
     const double overlap = on ? sum - dist : 0.0;
@@ -222,7 +203,7 @@ void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1
     // 1/(d·(ri+rj)·(1/mi+1/mj)·min(ri,rj)) gives 1/d for the normal, R* = ri·rj/(ri+rj),
     // m* = 1/(1/mi + 1/mj) (0 if neither body moves, as effective_mass_from_inverse) and the
     // overlap ratio δ/min(ri,rj), each to a few ulp.
-    const double ims = inv_mass[i] + inv_mass[j];
+    const double ims = b.inv_mass_sum[p];
     const double ims1 = ims > 0.0 ? ims : 1.0;
     const double d1 = on ? dist : 1.0, rmin = std::min(ri, rj);
     const double sm = sum * ims1;
@@ -230,20 +211,44 @@ void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1
     const double inv_dist = recip * sm * rmin;
     const double q = recip * d1 * rmin;  // 1/((ri+rj)·(1/mi+1/mj))
     wb = std::max(wb, overlap * (recip * d1 * sm));
-    const double r_eff = ri * rj * ims1 * q;
-    const double m_eff = ims > 0.0 ? sum * q : 0.0;
     const double nx = dx * inv_dist, ny = dy * inv_dist, nz = dz * inv_dist;
-    const PairConstants& pc = table[one_material ? 0 : material[i] * n_materials + material[j]];
     const double lever_i = ri - 0.5 * overlap, lever_j = rj - 0.5 * overlap;
-    // v_rel = v_i − v_j − (l_i ω_i + l_j ω_j) × n
-    const double lx = lever_i * w[3 * i] + lever_j * w[3 * j];
-    const double ly = lever_i * w[3 * i + 1] + lever_j * w[3 * j + 1];
-    const double lz = lever_i * w[3 * i + 2] + lever_j * w[3 * j + 2];
-    const double ux = v[3 * i] - v[3 * j] - (ly * nz - lz * ny);
-    const double uy = v[3 * i + 1] - v[3 * j + 1] - (lz * nx - lx * nz);
-    const double uz = v[3 * i + 2] - v[3 * j + 2] - (lx * ny - ly * nx);
-    const PlainContact c = plain_hertz_law(pc, on, overlap, r_eff, m_eff, nx, ny, nz, ux, uy, uz, sp_in[3 * p],
-                                           sp_in[3 * p + 1], sp_in[3 * p + 2], dt);
+    // u = v_i − v_j − (l_i ω_i + l_j ω_j) × n
+    const double lx = lever_i * b.wix[p] + lever_j * b.wjx[p];
+    const double ly = lever_i * b.wiy[p] + lever_j * b.wjy[p];
+    const double lz = lever_i * b.wiz[p] + lever_j * b.wjz[p];
+    g.nx[p] = nx, g.ny[p] = ny, g.nz[p] = nz;
+    g.ux[p] = b.dvx[p] - (ly * nz - lz * ny);
+    g.uy[p] = b.dvy[p] - (lz * nx - lx * nz);
+    g.uz[p] = b.dvz[p] - (lx * ny - ly * nx);
+    g.overlap[p] = overlap;
+    g.r_eff[p] = ri * rj * ims1 * q;
+    g.m_eff[p] = ims > 0.0 ? sum * q : 0.0;
+  }
+  worst = wb;
+}
+template <bool one_material>
+void plain_hertz_block(const PlainPairInputs& in, const PairGeometry& g, std::size_t p0, std::size_t n,
+                       std::size_t& count) {
+  std::size_t cb = 0;
+  // Local copies, so that the loop's stores cannot alias the struct's pointers (GCC then keeps them in registers).
+  const std::uint32_t* __restrict pi = in.pairs.pi + p0;
+  const std::uint32_t* __restrict pj = in.pairs.pj + p0;
+  const std::uint32_t* __restrict material = in.material;
+  const PairConstants* __restrict table = in.table;
+  const std::size_t n_materials = in.n_materials;
+  const double dt = in.dt;
+  double* __restrict out = in.out + 8 * p0;
+  const double* __restrict sp_in = in.spring_in + 3 * p0;
+  double* __restrict sp = in.spring_out + 3 * p0;
+#pragma omp simd reduction(+ : cb)
+  for (std::size_t p = 0; p < n; ++p) {
+    const PairConstants& pc = table[one_material ? 0 : material[pi[p]] * n_materials + material[pj[p]]];
+    const double overlap = g.overlap[p];
+    const bool on = overlap > 0.0;
+    const PlainContact c = plain_hertz_law(pc, on, overlap, g.r_eff[p], g.m_eff[p], g.nx[p], g.ny[p], g.nz[p],
+                                           g.ux[p], g.uy[p], g.uz[p], sp_in[3 * p], sp_in[3 * p + 1],
+                                           sp_in[3 * p + 2], dt);
     sp[3 * p] = c.sx;
     sp[3 * p + 1] = c.sy;
     sp[3 * p + 2] = c.sz;
@@ -258,8 +263,21 @@ void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1
     out[8 * p + 7] = 0.0;
     cb += on;
   }
-  worst = wb;
   count += cb;
+}
+// Pairs [p0, p1) a block at a time.
+template <bool one_material>
+void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1, double& worst,
+                       std::size_t& count) {
+  // 48 KB on the thread's stack, not initialised: each stage writes what the next reads.
+  PairBlock block;
+  PairGeometry geometry;
+  for (std::size_t b0 = p0; b0 < p1; b0 += PairBlock::capacity) {
+    const std::size_t n = std::min(PairBlock::capacity, p1 - b0);
+    fill_pair_block(in.pairs, b0, n, block);
+    plain_hertz_geometry(block, n, geometry, worst);
+    plain_hertz_block<one_material>(in, geometry, b0, n, count);
+  }
 }
 }
 
@@ -1147,8 +1165,15 @@ void System::compute_forces(bool closing_kick) {
   const std::size_t n_rows = force_rows_.size();
   const std::size_t n_pairs = pair_j_.size();
   if (plain) pair_out_.resize(n_pairs), pair_spring_next_.resize(n_pairs);
-  const PlainPairInputs plain_in{pair_i_.data(), pair_j_.data(), pair_shift_.data(), flat(shifts),
-                                 flat(x_), flat(v_), flat(w_), radius_.data(), inv_mass_.data(),
+  if (plain) {
+    radius_inv_mass_.resize(2 * n);
+    for (std::size_t i = 0; i < n; ++i) radius_inv_mass_[2 * i] = radius_[i], radius_inv_mass_[2 * i + 1] = inv_mass_[i];
+  }
+  alignas(32) std::array<double, 4 * 27> shift_quads{};
+  for (int c = 0; c < 27; ++c)
+    for (int a = 0; a < 3; ++a) shift_quads[4 * c + a] = shifts[c][a];
+  const PlainPairInputs plain_in{{pair_i_.data(), pair_j_.data(), pair_shift_.data(), shift_quads.data(),
+                                  flat(x_), flat(v_), flat(w_), radius_inv_mass_.data()},
                                  material_.data(), &table_.pair(0, 0), table_.size(), dt,
                                  flat(pair_spring_), flat(pair_spring_next_), flat(pair_out_)};
   // Every parallel loop over particles gives each thread one contiguous share (the same in every
