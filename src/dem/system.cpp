@@ -111,16 +111,19 @@ double flat_half_kicks(const FlatKickArrays& a, std::size_t i0, std::size_t i1, 
 // The plain Hertz–Mindlin law on one contact, each step a select (no branch), so that a loop over
 // contacts calling it vectorises: F = (4/3 E*·a·δ − η_n v_n) n + F_t with a = √(R*δ),
 // η_n = factor·√(2E*·a·m*), F_t = −8G*a·δ_t − η_t v_t capped at μ_s·F_el [N], as mindlin_tangential
-// and rotate_into_plane, written out per component. u is the contact point's relative velocity,
-// (sx, sy, sz) the spring δ_t before the step [m]; the result holds the force on i, n × F_t (its
-// moment per unit lever) and the spring after the step, all zero out of contact (on = false).
-struct PlainContact {
-  double fx, fy, fz, mx, my, mz, sx, sy, sz;
+// and rotate_into_plane, written out per component. In two stages, each a loop of the pair kernel
+// (see plain_hertz_geometry for why): plain_hertz_spring, then plain_hertz_forces.
+//
+// Stage 1: from the contact point's relative velocity u and the spring δ_t before the step
+// (sx, sy, sz) [m], the elastic normal force F_el, η_n, S_t = 8G*a, v_n, the tangential velocity t
+// and the spring turned into the contact plane and advanced by t·Δt.
+struct PlainSpring {
+  double f_el, eta_n, s_t, vn, tx, ty, tz, sx, sy, sz;
 };
-[[gnu::always_inline]] inline PlainContact plain_hertz_law(const PairConstants& pc, bool on, double overlap, double r_eff,
-                                                          double m_eff, double nx, double ny, double nz, double ux,
-                                                          double uy, double uz, double sx, double sy, double sz,
-                                                          double dt) {
+[[gnu::always_inline]] inline PlainSpring plain_hertz_spring(const PairConstants& pc, double overlap, double r_eff,
+                                                            double m_eff, double nx, double ny, double nz,
+                                                            double ux, double uy, double uz, double sx, double sy,
+                                                            double sz, double dt) {
   const double e_star = pc.e_star;
   const double a = std::sqrt(r_eff * overlap);  // contact radius
   const double f_el = 4.0 / 3.0 * e_star * a * overlap;
@@ -135,10 +138,20 @@ struct PlainContact {
   sx -= c * nx, sy -= c * ny, sz -= c * nz;
   const double after = sx * sx + sy * sy + sz * sz;
   const double restore = after > 0.0 ? std::sqrt(before / (after > 0.0 ? after : 1.0)) : 1.0;
-  sx = sx * restore + tx * dt, sy = sy * restore + ty * dt, sz = sz * restore + tz * dt;
-  const double s_t = 8.0 * pc.g_star * a, eta_t = eta_n * pc.tangential_damping_ratio;
-  const double f_max = pc.params.static_friction * f_el;
-  double fx = -s_t * sx - eta_t * tx, fy = -s_t * sy - eta_t * ty, fz = -s_t * sz - eta_t * tz;
+  return PlainSpring{f_el, eta_n, 8.0 * pc.g_star * a, vn, tx, ty, tz,
+                     sx * restore + tx * dt, sy * restore + ty * dt, sz * restore + tz * dt};
+}
+// Stage 2: the force on i, n × F_t (its moment per unit lever) and the spring after the step, all
+// zero out of contact (on = false).
+struct PlainContact {
+  double fx, fy, fz, mx, my, mz, sx, sy, sz;
+};
+[[gnu::always_inline]] inline PlainContact plain_hertz_forces(const PairConstants& pc, bool on, const PlainSpring& k,
+                                                             double nx, double ny, double nz) {
+  const double eta_t = k.eta_n * pc.tangential_damping_ratio, s_t = k.s_t;
+  const double tx = k.tx, ty = k.ty, tz = k.tz;
+  const double f_max = pc.params.static_friction * k.f_el;
+  double fx = -s_t * k.sx - eta_t * tx, fy = -s_t * k.sy - eta_t * ty, fz = -s_t * k.sz - eta_t * tz;
   const double f2 = fx * fx + fy * fy + fz * fz;
   // Slip: cap |F_t| at μ_s·F_el and reset the spring so that spring + dashpot equal the cap.
   // (Folding these two divisions into one reciprocal makes GCC 12 put the stores below under
@@ -149,10 +162,10 @@ struct PlainContact {
   fx *= cap, fy *= cap, fz *= cap;
   // Selects into locals, then one plain store each: a store inside a ?: becomes a masked
   // strided store, which GCC cannot vectorise.
-  const double s_new_x = on ? (slip ? -(fx + eta_t * tx) * inv_st : sx) : 0.0;
-  const double s_new_y = on ? (slip ? -(fy + eta_t * ty) * inv_st : sy) : 0.0;
-  const double s_new_z = on ? (slip ? -(fz + eta_t * tz) * inv_st : sz) : 0.0;
-  const double fn = on ? f_el - eta_n * vn : 0.0;
+  const double s_new_x = on ? (slip ? -(fx + eta_t * tx) * inv_st : k.sx) : 0.0;
+  const double s_new_y = on ? (slip ? -(fy + eta_t * ty) * inv_st : k.sy) : 0.0;
+  const double s_new_z = on ? (slip ? -(fz + eta_t * tz) * inv_st : k.sz) : 0.0;
+  const double fn = on ? k.f_el - k.eta_n * k.vn : 0.0;
   fx = on ? fx : 0.0, fy = on ? fy : 0.0, fz = on ? fz : 0.0;
   return PlainContact{fn * nx + fx, fn * ny + fy, fn * nz + fz,
                       ny * fz - nz * fy, nz * fx - nx * fz, nx * fy - ny * fx,  // the normal part has no moment
@@ -188,8 +201,9 @@ struct PairGeometry {
 };
 // The kernel is two loops, geometry then law, because one loop's body (~400 vector instructions
 // per 8 pairs, with 5 square roots and 4 divisions in one dependence chain) fills the core's
-// reorder window: the next pairs' work could not start while a chain waited on its roots.
-inline void plain_hertz_geometry(const PairBlock& b, std::size_t n, PairGeometry& g, double& worst) {
+// reorder window: the next pairs' work could not start while a chain waited on its roots. The
+// stages are not inlined, so that a profile shows each (they are called once per 256 pairs).
+[[gnu::noinline]] void plain_hertz_geometry(const PairBlock& b, std::size_t n, PairGeometry& g, double& worst) {
   double wb = worst;
 #pragma omp simd reduction(max : wb)
   for (std::size_t p = 0; p < n; ++p) {
@@ -227,9 +241,16 @@ inline void plain_hertz_geometry(const PairBlock& b, std::size_t n, PairGeometry
   }
   worst = wb;
 }
+// A block's PlainSpring per pair, field by field (the law's two stages are two loops).
+struct PairSprings {
+  alignas(64) double f_el[PairBlock::capacity], eta_n[PairBlock::capacity], s_t[PairBlock::capacity];
+  alignas(64) double vn[PairBlock::capacity], tx[PairBlock::capacity], ty[PairBlock::capacity];
+  alignas(64) double tz[PairBlock::capacity], sx[PairBlock::capacity], sy[PairBlock::capacity];
+  alignas(64) double sz[PairBlock::capacity];
+};
 template <bool one_material>
-void plain_hertz_block(const PlainPairInputs& in, const PairGeometry& g, std::size_t p0, std::size_t n,
-                       std::size_t& count) {
+[[gnu::noinline]] void plain_hertz_block(const PlainPairInputs& in, const PairGeometry& g, PairSprings& k,
+                                         std::size_t p0, std::size_t n, std::size_t& count) {
   std::size_t cb = 0;
   // Local copies, so that the loop's stores cannot alias the struct's pointers (GCC then keeps them in registers).
   const std::uint32_t* __restrict pi = in.pairs.pi + p0;
@@ -241,14 +262,24 @@ void plain_hertz_block(const PlainPairInputs& in, const PairGeometry& g, std::si
   double* __restrict out = in.out + 8 * p0;
   const double* __restrict sp_in = in.spring_in + 3 * p0;
   double* __restrict sp = in.spring_out + 3 * p0;
+  auto constants = [&](std::size_t p) -> const PairConstants& {
+    return table[one_material ? 0 : material[pi[p]] * n_materials + material[pj[p]]];
+  };
+#pragma omp simd
+  for (std::size_t p = 0; p < n; ++p) {
+    const PlainSpring c = plain_hertz_spring(constants(p), g.overlap[p], g.r_eff[p], g.m_eff[p], g.nx[p], g.ny[p],
+                                             g.nz[p], g.ux[p], g.uy[p], g.uz[p], sp_in[3 * p], sp_in[3 * p + 1],
+                                             sp_in[3 * p + 2], dt);
+    k.f_el[p] = c.f_el, k.eta_n[p] = c.eta_n, k.s_t[p] = c.s_t, k.vn[p] = c.vn;
+    k.tx[p] = c.tx, k.ty[p] = c.ty, k.tz[p] = c.tz, k.sx[p] = c.sx, k.sy[p] = c.sy, k.sz[p] = c.sz;
+  }
 #pragma omp simd reduction(+ : cb)
   for (std::size_t p = 0; p < n; ++p) {
-    const PairConstants& pc = table[one_material ? 0 : material[pi[p]] * n_materials + material[pj[p]]];
     const double overlap = g.overlap[p];
     const bool on = overlap > 0.0;
-    const PlainContact c = plain_hertz_law(pc, on, overlap, g.r_eff[p], g.m_eff[p], g.nx[p], g.ny[p], g.nz[p],
-                                           g.ux[p], g.uy[p], g.uz[p], sp_in[3 * p], sp_in[3 * p + 1],
-                                           sp_in[3 * p + 2], dt);
+    const PlainSpring spring{k.f_el[p], k.eta_n[p], k.s_t[p], k.vn[p], k.tx[p],
+                             k.ty[p],   k.tz[p],    k.sx[p],  k.sy[p], k.sz[p]};
+    const PlainContact c = plain_hertz_forces(constants(p), on, spring, g.nx[p], g.ny[p], g.nz[p]);
     sp[3 * p] = c.sx;
     sp[3 * p + 1] = c.sy;
     sp[3 * p + 2] = c.sz;
@@ -272,11 +303,12 @@ void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1
   // 48 KB on the thread's stack, not initialised: each stage writes what the next reads.
   PairBlock block;
   PairGeometry geometry;
+  PairSprings springs;
   for (std::size_t b0 = p0; b0 < p1; b0 += PairBlock::capacity) {
     const std::size_t n = std::min(PairBlock::capacity, p1 - b0);
     fill_pair_block(in.pairs, b0, n, block);
     plain_hertz_geometry(block, n, geometry, worst);
-    plain_hertz_block<one_material>(in, geometry, b0, n, count);
+    plain_hertz_block<one_material>(in, geometry, springs, b0, n, count);
   }
 }
 }
