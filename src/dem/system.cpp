@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <exception>
 #include <fmt/format.h>
 #include <limits>
@@ -61,6 +62,24 @@ auto flat(V& v) {
   using D = std::conditional_t<std::is_const_v<std::remove_pointer_t<decltype(v.data())>>, const double, double>;
   return reinterpret_cast<D*>(v.data());
 }
+
+// Four doubles as one vector (GCC's vector extension: one AVX register where the build has AVX),
+// for the plain kernel's row sums.
+using Quad = double __attribute__((vector_size(32)));
+// One pair's result (System::PlainPairResult's line: F, δ, n × F_t, 0) into a row's sums (F, ·)
+// and (T, ·): F ± the pair's force on i, T −= (R − δ/2)·(n × F_t) with R the row particle's
+// radius. Two loads and three operations where Vec3 sums took a dozen; lane 3 of f collects ±δ
+// and is not used.
+template <bool j_side>
+[[gnu::always_inline]] inline void add_pair_result(const double* line, double r, Quad& f, Quad& t) {
+  Quad a, m;
+  std::memcpy(&a, line, sizeof a);
+  std::memcpy(&m, line + 4, sizeof m);
+  f = j_side ? f - a : f + a;
+  t -= (r - 0.5 * a[3]) * m;
+}
+inline Quad quad(const Vec3& v) { return Quad{v[0], v[1], v[2], 0.0}; }
+inline Vec3 vec3(const Quad& q) { return Vec3(q[0], q[1], q[2]); }
 
 // The flat kicks' chunk of work stealing [particles].
 constexpr std::size_t flat_kick_chunk = 512;
@@ -287,10 +306,10 @@ template <bool one_material>
     out[8 * p] = c.fx;
     out[8 * p + 1] = c.fy;
     out[8 * p + 2] = c.fz;
-    out[8 * p + 3] = c.mx;
-    out[8 * p + 4] = c.my;
-    out[8 * p + 5] = c.mz;
-    out[8 * p + 6] = overlap;
+    out[8 * p + 3] = overlap;
+    out[8 * p + 4] = c.mx;
+    out[8 * p + 5] = c.my;
+    out[8 * p + 6] = c.mz;
     out[8 * p + 7] = 0.0;
     cb += on;
   }
@@ -1253,12 +1272,12 @@ void System::compute_forces(bool closing_kick) {
   }
   // The plain kernel's j sides of particle i, added after its own row and walls (the order the
   // general law's pass 2 adds them in, so both give the same sums for the same pair forces).
+  const double* pair_lines = flat(pair_out_);
   auto add_j_sides = [&](std::size_t i, Vec3& f, Vec3& t) {
-    for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q) {
-      const PlainPairResult& o = pair_out_[tr_pair_[q]];
-      f -= Vec3(o.force[0], o.force[1], o.force[2]);
-      t -= (radius_[i] - 0.5 * o.overlap) * Vec3(o.moment[0], o.moment[1], o.moment[2]);
-    }
+    Quad fq = quad(f), tq = quad(t);
+    for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q)
+      add_pair_result<true>(pair_lines + 8 * std::size_t{tr_pair_[q]}, radius_[i], fq, tq);
+    f = vec3(fq), t = vec3(tq);
   };
   // The closing kick runs over each chunk of rows, which are then particles (every particle has a
   // row and force_rows_ is 0, 1, …, n − 1), right after its last sums: the thread kicks the
@@ -1285,11 +1304,10 @@ void System::compute_forces(bool closing_kick) {
         const double ri = radius_[i];
         const std::uint32_t mi = material_[i];
         if (plain) {  // the pairs' forces are in pair_out_; summed here in row order
-          for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
-            const PlainPairResult& o = pair_out_[p];
-            f += Vec3(o.force[0], o.force[1], o.force[2]);
-            t -= (ri - 0.5 * o.overlap) * Vec3(o.moment[0], o.moment[1], o.moment[2]);
-          }
+          Quad fq{}, tq{};
+          for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p)
+            add_pair_result<false>(pair_lines + 8 * std::size_t{p}, ri, fq, tq);
+          f = vec3(fq), t = vec3(tq);
         } else {
           for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
             const std::uint32_t j = pair_j_[p];

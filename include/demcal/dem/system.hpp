@@ -388,8 +388,8 @@ private:
   // (seven arrays of one field each made the transposed sums read seven).
   struct alignas(64) PlainPairResult {
     double force[3];   // on i [N]
-    double moment[3];  // n × F_t [N]: the torque on i is −(R_i − δ/2)·this, on j −(R_j − δ/2)·this
     double overlap;    // δ [m]
+    double moment[3];  // n × F_t [N]: the torque on i is −(R_i − δ/2)·this, on j −(R_j − δ/2)·this
     double unused;
   };
   std::vector<PlainPairResult> pair_out_;
