@@ -193,11 +193,11 @@ struct PlainContact {
 
 // The plain Hertz–Mindlin pair kernel (no JKR, e(v) or rolling in any pair) over pairs [p0, p1),
 // vectorised across pairs: each pair reads only its own inputs (copied into a PairBlock, so that
-// the reads are unit-stride, not gathers) and writes only its own outputs, so the loop has no
-// dependence between iterations and no branch (every condition is a select). The law is
-// plain_hertz_law.
-// Output per pair (System::PlainPairResult, one cache line): the force on i, n × F_t (its moment
-// per unit lever) and the overlap δ, so the row sums can form the levers R − δ/2 themselves; a pair
+// the reads are unit-stride, not gathers) and writes only its own outputs, so the loops have no
+// dependence between iterations and no branch (every condition is a select). Per block of pairs:
+// fill_pair_block, plain_hertz_geometry, then the law's two stages (plain_hertz_block).
+// Output per pair (System::PlainPairResult, one cache line): the force on i, the overlap δ and
+// n × F_t (its moment per unit lever), so the row sums can form the levers R − δ/2 themselves; a pair
 // out of contact writes zeros and a zero spring (so this kernel needs no pair_active_ flags).
 struct PlainPairInputs {
   PairBlockSource pairs;
@@ -1236,7 +1236,7 @@ void System::compute_forces(bool closing_kick) {
   // The shares are of equal work, not of equal rows: rows in cell order put a heap's dense bottom
   // on the first thread and its sparse top on the last (a funnel pour's second thread waited a
   // quarter of its time). A row weighs 2 + 4·(its pairs) + (its j sides), since a pair of its own
-  // costs its force (the plain kernel's, 52 % of a plain bed's step against 29 % for all the row
+  // costs its force (the plain kernel's, 45 % of a plain bed's step against 34 % for all the row
   // sums in perf, or the general law's) and a j side only a sum. Each loop then runs its shares
   // with work stealing (core::StealingShares), which evens out what the weights miss and a vCPU
   // that is slower for a while: with fixed equal shares of pairs one thread's kernel took 65 %

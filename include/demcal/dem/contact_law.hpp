@@ -156,7 +156,7 @@ inline void rotate_into_plane(Vec3& h, const Vec3& n) {
 
 // Mindlin no-slip spring on the accumulated displacement δ_t (EDEM), with Coulomb cap.
 // On slip the spring is reset so that spring + dashpot equal the cap (so unloading is elastic).
-// (plain_hertz_law in src/dem/system.cpp writes this law out per component, for vectorised loops.)
+// (plain_hertz_spring and plain_hertz_forces in src/dem/system.cpp write this law out per component, for vectorised loops.)
 inline Vec3 mindlin_tangential(Vec3& spring, const Vec3& n, const Vec3& v_t, double dt, double s_t,
                                double eta_t, double f_max) {
   rotate_into_plane(spring, n);
