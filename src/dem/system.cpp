@@ -218,10 +218,11 @@ struct PairGeometry {
   alignas(64) double ux[PairBlock::capacity], uy[PairBlock::capacity], uz[PairBlock::capacity];
   alignas(64) double overlap[PairBlock::capacity], r_eff[PairBlock::capacity], m_eff[PairBlock::capacity];
 };
-// The kernel is two loops, geometry then law, because one loop's body (~400 vector instructions
-// per 8 pairs, with 5 square roots and 4 divisions in one dependence chain) fills the core's
-// reorder window: the next pairs' work could not start while a chain waited on its roots. The
-// stages are not inlined, so that a profile shows each (they are called once per 256 pairs).
+// The kernel is three loops, the geometry and then the law's two stages, because one loop's body
+// (~400 vector instructions per 8 pairs, with 5 square roots and 4 divisions in one dependence
+// chain) fills the core's reorder window: the next pairs' work could not start while a chain
+// waited on its roots. The stages are not inlined, so that a profile shows each (they are called
+// once per 256 pairs).
 [[gnu::noinline]] void plain_hertz_geometry(const PairBlock& b, std::size_t n, PairGeometry& g, double& worst) {
   double wb = worst;
 #pragma omp simd reduction(max : wb)
@@ -1177,6 +1178,10 @@ void System::rebuild_neighbours() {
   for (const std::uint32_t i : force_rows_)
     if (group_of_[i] >= 0) groups_[group_of_[i]].near.push_back(i);
   force_share_.clear();
+  // The plain kernel's (R, 1/m) per particle, in the order just built (every change of a radius or
+  // a mass comes with a rebuild: add_sphere and add_clump invalidate the list).
+  radius_inv_mass_.resize(2 * n);
+  for (std::size_t i = 0; i < n; ++i) radius_inv_mass_[2 * i] = radius_[i], radius_inv_mass_[2 * i + 1] = inv_mass_[i];
   x_build_ = x_;
   list_valid_ = true;
 }
@@ -1216,13 +1221,10 @@ void System::compute_forces(bool closing_kick) {
   const std::size_t n_rows = force_rows_.size();
   const std::size_t n_pairs = pair_j_.size();
   if (plain) pair_out_.resize(n_pairs), pair_spring_next_.resize(n_pairs);
-  if (plain) {
-    radius_inv_mass_.resize(2 * n);
-    for (std::size_t i = 0; i < n; ++i) radius_inv_mass_[2 * i] = radius_[i], radius_inv_mass_[2 * i + 1] = inv_mass_[i];
-  }
-  alignas(32) std::array<double, 4 * 27> shift_quads{};
-  for (int c = 0; c < 27; ++c)
-    for (int a = 0; a < 3; ++a) shift_quads[4 * c + a] = shifts[c][a];
+  alignas(32) std::array<double, 4 * 27> shift_quads;  // the shifts as the pair blocks load them
+  if (plain)
+    for (int c = 0; c < 27; ++c)
+      for (int a = 0; a < 4; ++a) shift_quads[4 * c + a] = a < 3 ? shifts[c][a] : 0.0;
   const PlainPairInputs plain_in{{pair_i_.data(), pair_j_.data(), pair_shift_.data(), shift_quads.data(),
                                   flat(x_), flat(v_), flat(w_), radius_inv_mass_.data()},
                                  material_.data(), &table_.pair(0, 0), table_.size(), dt,

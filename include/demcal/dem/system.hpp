@@ -393,7 +393,7 @@ private:
     double unused;
   };
   std::vector<PlainPairResult> pair_out_;
-  std::vector<double> radius_inv_mass_;  // (R, 1/m) per particle, for the plain kernel's pair blocks
+  std::vector<double> radius_inv_mass_;  // (R, 1/m) per particle for the plain kernel's pair blocks, set at each rebuild
   std::vector<PairSlot> pair_slot_;  // general law only (empty for the plain kernel), as pair_active_
   std::vector<char> pair_active_;
   std::vector<std::uint32_t> tr_start_, tr_pair_;
