@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <exception>
 #include <fmt/format.h>
@@ -68,8 +69,7 @@ auto flat(V& v) {
 using Quad = double __attribute__((vector_size(32)));
 // One pair's result (System::PlainPairResult's line: F, δ, n × F_t, 0) into a row's sums (F, ·)
 // and (T, ·): F ± the pair's force on i, T −= (R − δ/2)·(n × F_t) with R the row particle's
-// radius. Two loads and three operations where Vec3 sums took a dozen; lane 3 of f collects ±δ
-// and is not used.
+// radius: two loads and three vector operations per pair; lane 3 of f collects ±δ and is not used.
 template <bool j_side>
 [[gnu::always_inline]] inline void add_pair_result(const double* line, double r, Quad& f, Quad& t) {
   Quad a, m;
@@ -1180,8 +1180,10 @@ void System::rebuild_neighbours() {
   force_share_.clear();
   // The plain kernel's (R, 1/m) per particle, in the order just built (every change of a radius or
   // a mass comes with a rebuild: add_sphere and add_clump invalidate the list).
-  radius_inv_mass_.resize(2 * n);
-  for (std::size_t i = 0; i < n; ++i) radius_inv_mass_[2 * i] = radius_[i], radius_inv_mass_[2 * i + 1] = inv_mass_[i];
+  if (plain_pairs_) {
+    radius_inv_mass_.resize(2 * n);
+    for (std::size_t i = 0; i < n; ++i) radius_inv_mass_[2 * i] = radius_[i], radius_inv_mass_[2 * i + 1] = inv_mass_[i];
+  }
   x_build_ = x_;
   list_valid_ = true;
 }
@@ -1274,6 +1276,9 @@ void System::compute_forces(bool closing_kick) {
   }
   // The plain kernel's j sides of particle i, added after its own row and walls (the order the
   // general law's pass 2 adds them in, so both give the same sums for the same pair forces).
+  // The kernel stores and add_pair_result reads the line by offset: (F, δ) at 0, n × F_t at 4.
+  static_assert(offsetof(PlainPairResult, overlap) == 3 * sizeof(double) &&
+                offsetof(PlainPairResult, moment) == 4 * sizeof(double) && sizeof(PlainPairResult) == 8 * sizeof(double));
   const double* pair_lines = flat(pair_out_);
   auto add_j_sides = [&](std::size_t i, Vec3& f, Vec3& t) {
     Quad fq = quad(f), tq = quad(t);
