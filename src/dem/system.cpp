@@ -83,6 +83,9 @@ inline Vec3 vec3(const Quad& q) { return Vec3(q[0], q[1], q[2]); }
 
 // The flat kicks' chunk of work stealing [particles].
 constexpr std::size_t flat_kick_chunk = 512;
+// How many rows ahead the row pass fetches a particle's wall histories: a plain bed's row takes
+// 30–60 ns (perf's share of a step), so 16 rows are several memory latencies.
+constexpr std::size_t wall_prefetch_rows = 16;
 // One particle's half-kick (System::half_kick's and the flat kicks'); v, w, f, t point at its 3
 // components.
 [[gnu::always_inline]] inline void flat_half_kick(double* v, double* w, const double* f, const double* t, double im,
@@ -1306,6 +1309,15 @@ void System::compute_forces(bool closing_kick) {
     row_chunks_.run(me, [&](std::size_t r0, std::size_t r1) {
       for (std::size_t r = r0; r < r1; ++r) {
         const std::size_t i = force_rows_[r];
+        // The wall histories (72 B a particle and wall) of a bed's floor layer are every ~8th
+        // particle's, read once a step: at 20,000 spheres they had left the cache, and the wait
+        // for them was 10 % of a plain bed's step in perf (at 5,000 spheres 2 %); fetched 16 rows
+        // ahead, 1 %. The first wall's entry: its spring (first bytes) and its last fields.
+        if (nw > 0 && r + wall_prefetch_rows < n_rows) {
+          const auto* ahead = reinterpret_cast<const char*>(&wall_hist_[force_rows_[r + wall_prefetch_rows] * nw]);
+          __builtin_prefetch(ahead);
+          __builtin_prefetch(ahead + sizeof(ContactHistory) - 1);
+        }
         Vec3 f = Vec3::Zero(), t = Vec3::Zero();
         const Vec3 xi = x_[i], vi = v_[i], wi = w_[i];
         const double ri = radius_[i];
