@@ -3,14 +3,17 @@
 # other, then swapped. Alternated runs (compare.sh) are taken minutes apart, and this VM's speed
 # drifts by 25-35 % between them; run side by side, both see the same minute, and the swap cancels
 # the two vCPUs' own difference. Needs the Debian package lammps, as compare.sh.
-#   experiments/lammps-bench/side_by_side.sh [rounds=2] [model=hertz] [timed steps=16000]
+#   experiments/lammps-bench/side_by_side.sh [rounds=2] [model=hertz] [timed steps=16000] [size=25]
+# (size 25: 5,000 spheres, 50: 20,000). demcal starts at LAMMPS's step START_STEP (default 15,000,
+# a multiple of LAMMPS's thermo interval, 5,000); check the printed windows overlap.
 # Prints one line per run: the vCPUs, both rates, the ratio, and each run's timed window (seconds
 # from the run's start) so that one can see they overlap.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
 demcal=${DEMCAL:-$root/build/demcal}
-rounds=${1:-2} model=${2:-hertz} steps=${3:-16000}
+rounds=${1:-2} model=${2:-hertz} steps=${3:-16000} size=${4:-25}
+start_step=${START_STEP:-15000}
 lammps_steps=$((steps * 3 / 2))  # LAMMPS's timed run is longer, so that it spans demcal's
 command -v lmp > /dev/null || { echo "side_by_side.sh: lmp not found (apt-get install lammps)" >&2; exit 2; }
 [ -x "$demcal" ] || { echo "side_by_side.sh: $demcal not built" >&2; exit 2; }
@@ -20,7 +23,7 @@ trap 'rm -rf "$tmp"' EXIT
 now() { date +%s.%N; }
 # LAMMPS on vCPU $1 in the background, writing its thermo lines to $tmp/lmp.out as they come.
 start_lammps() {
-  (cd "$here" && OMP_NUM_THREADS=1 taskset -c "$1" stdbuf -oL lmp -in "bed_$model.in" -log none -var timed "$lammps_steps" \
+  (cd "$here" && OMP_NUM_THREADS=1 taskset -c "$1" stdbuf -oL lmp -in "bed_$model.in" -log none -var n "$size" -var timed "$lammps_steps" \
      -echo none -nocite > "$tmp/lmp.out" 2>&1; now > "$tmp/lmp.end") &
 }
 printf "%-6s %-12s %-12s %10s %10s %7s  %s\n" round "demcal vCPU" "LAMMPS vCPU" "demcal M/s" "LAMMPS M/s" ratio "timed windows [s]"
@@ -31,11 +34,11 @@ for ((k = 1; k <= rounds; ++k)); do
     t0=$(now)
     start_lammps "$lc"
     # demcal settles in about half of LAMMPS's settling time (39,000 steps): start it at LAMMPS's
-    # thermo line of step 15,000, so that demcal's two timed runs fall inside LAMMPS's one.
-    until grep -qE '^ +15000 ' "$tmp/lmp.out" 2> /dev/null; do sleep 0.2; done
+    # thermo line of step $start_step, so that demcal's two timed runs fall inside LAMMPS's one.
+    until grep -qE "^ +$start_step " "$tmp/lmp.out" 2> /dev/null; do sleep 0.2; done
     td=$(now)
     OMP_NUM_THREADS=1 taskset -c "$dc" "$demcal" bench --steps "$((steps / 2))" --repeat 2 --model "$model" \
-      --threads 1 > "$tmp/demcal.out"
+      --size "$size" --threads 1 > "$tmp/demcal.out"
     td_end=$(now)
     wait
     read -r lr lloop < <(awk -v steps="$lammps_steps" '/^Loop time/ { loop = $4; atoms = $(NF - 1) }
