@@ -1312,8 +1312,10 @@ void System::compute_forces(bool closing_kick) {
         // The wall histories (72 B a particle and wall) of a bed's floor layer are every ~8th
         // particle's, read once a step: at 20,000 spheres they had left the cache, and the wait
         // for them was 10 % of a plain bed's step in perf (at 5,000 spheres 2 %); fetched 16 rows
-        // ahead, 1 %. The first wall's entry: its spring (first bytes) and its last fields.
-        if (nw > 0 && r + wall_prefetch_rows < n_rows) {
+        // ahead, 1 %. The first wall's entry: its spring (first bytes) and its last fields. Only
+        // for the plain kernel's beds, where it was measured: on the JKR bed two side-by-side
+        // rounds gave 0.96 and 0.97×, within the noise but below 1.
+        if (plain && nw > 0 && r + wall_prefetch_rows < n_rows) {
           const auto* ahead = reinterpret_cast<const char*>(&wall_hist_[force_rows_[r + wall_prefetch_rows] * nw]);
           __builtin_prefetch(ahead);
           __builtin_prefetch(ahead + sizeof(ContactHistory) - 1);
