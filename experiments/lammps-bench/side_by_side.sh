@@ -5,9 +5,9 @@
 # the two vCPUs' own difference. Needs the Debian package lammps, as compare.sh.
 #   experiments/lammps-bench/side_by_side.sh [rounds=2] [model=hertz] [timed steps=16000] [size=25]
 # (size 25: 5,000 spheres, 50: 20,000). demcal starts at LAMMPS's step START_STEP (default 15,000,
-# a multiple of LAMMPS's thermo interval, 5,000); check the printed windows overlap.
+# a multiple of LAMMPS's thermo interval, 5,000).
 # Prints one line per run: the vCPUs, both rates, the ratio, and each run's timed window (seconds
-# from the run's start) so that one can see they overlap.
+# from the run's start): a run counts only if demcal's window lies inside LAMMPS's.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
