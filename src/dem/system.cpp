@@ -225,7 +225,7 @@ struct PairGeometry {
 // (~400 vector instructions per 8 pairs, with 5 square roots and 4 divisions in one dependence
 // chain) fills the core's reorder window: the next pairs' work could not start while a chain
 // waited on its roots. The stages are not inlined, so that a profile shows each (they are called
-// once per 256 pairs).
+// once per block of PairBlock::capacity pairs).
 [[gnu::noinline]] void plain_hertz_geometry(const PairBlock& b, std::size_t n, PairGeometry& g, double& worst) {
   double wb = worst;
 #pragma omp simd reduction(max : wb)
@@ -323,7 +323,9 @@ template <bool one_material>
 template <bool one_material>
 void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1, double& worst,
                        std::size_t& count) {
-  // 48 KB on the thread's stack, not initialised: each stage writes what the next reads.
+  // 17 KB on the thread's stack, not initialised: each stage writes what the next reads.
+  static_assert(sizeof(PairBlock) + sizeof(PairGeometry) + sizeof(PairSprings) <= 24 * 1024,
+                "the kernel's three blocks are meant to stay in half of the 48 KB L1 (see PairBlock::capacity)");
   PairBlock block;
   PairGeometry geometry;
   PairSprings springs;

@@ -14,7 +14,11 @@
 namespace demcal::dem {
 
 struct PairBlock {
-  static constexpr std::size_t capacity = 256;  // 15 arrays of 2 KB: the block stays in L1/L2
+  // 64 pairs: this block (15 arrays of 512 B) and the kernel's two staging blocks after it (19 more
+  // arrays) are 17 KB, inside the 48 KB L1 data cache of this machine kind's core (Zen 5). At 256
+  // pairs they were 68 KB, and the stages read each other's output back from L2; 64 was 1.05-1.07x
+  // faster than 256 at 5,000 spheres and 1.04-1.09x at 20,000, 32 no faster than 64 (side by side).
+  static constexpr std::size_t capacity = 64;
   alignas(64) double dx[capacity], dy[capacity], dz[capacity];
   alignas(64) double dvx[capacity], dvy[capacity], dvz[capacity];
   alignas(64) double wix[capacity], wiy[capacity], wiz[capacity];
