@@ -828,6 +828,24 @@ void System::renumber_slots(const std::vector<std::uint32_t>& order) {
   pair_i_.clear(), pair_shift_.clear(), pair_cut2_.clear(), pair_jkr_len_.clear(), pair_slot_.clear();
 }
 
+void System::place_cross_lines(std::size_t n_shares) {
+  const std::size_t n_pairs = pair_j_.size();
+  std::vector<std::uint32_t> share_of(x_.size(), 0);
+  for (std::size_t s = 0; s < n_shares; ++s)
+    for (std::size_t r = force_share_[s]; r < force_share_[s + 1]; ++r) share_of[force_rows_[r]] = static_cast<std::uint32_t>(s);
+  tr_line_.assign(tr_pair_.begin(), tr_pair_.end());
+  cross_lines_.clear();
+  auto next = static_cast<std::uint32_t>(n_pairs);
+  for (const std::uint32_t i : force_rows_)
+    for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q) {
+      const std::uint32_t p = tr_pair_[q];
+      if (share_of[pair_i_[p]] == share_of[i]) continue;
+      tr_line_[q] = next;
+      cross_lines_.push_back(CrossLine{p, next++});
+    }
+  std::sort(cross_lines_.begin(), cross_lines_.end(), [](const CrossLine& a, const CrossLine& b) { return a.pair < b.pair; });
+}
+
 void System::rebuild_neighbours() {
   const std::size_t n = x_.size();
   ++rebuilds_;
@@ -1227,15 +1245,6 @@ void System::compute_forces(bool closing_kick) {
   // step, 20 µs: 50× the force work of a single falling seed).
   const std::size_t n_rows = force_rows_.size();
   const std::size_t n_pairs = pair_j_.size();
-  if (plain) pair_out_.resize(n_pairs), pair_spring_next_.resize(n_pairs);
-  alignas(32) std::array<double, 4 * 27> shift_quads;  // the shifts as the pair blocks load them
-  if (plain)
-    for (int c = 0; c < 27; ++c)
-      for (int a = 0; a < 4; ++a) shift_quads[4 * c + a] = a < 3 ? shifts[c][a] : 0.0;
-  const PlainPairInputs plain_in{{pair_i_.data(), pair_j_.data(), pair_shift_.data(), shift_quads.data(),
-                                  flat(x_), flat(v_), flat(w_), radius_inv_mass_.data()},
-                                 material_.data(), &table_.pair(0, 0), table_.size(), dt,
-                                 flat(pair_spring_), flat(pair_spring_next_), flat(pair_out_)};
   // Every parallel loop over particles gives each thread one contiguous share (the same in every
   // loop: the force passes' shares force_share_, which the flat kicks use too), and the plain
   // kernel runs over the pairs of the same shares of rows, so that a thread reads the positions,
@@ -1266,7 +1275,18 @@ void System::compute_forces(bool closing_kick) {
       sum += weight(r);
       while (k < n_shares && sum >= total * static_cast<double>(k) / static_cast<double>(n_shares)) force_share_[k++] = r + 1;
     }
+    if (plain) place_cross_lines(n_shares);
   }
+  // The plain kernel's results: a line per pair, then the copies of the cross lines.
+  if (plain) pair_out_.resize(n_pairs + cross_lines_.size()), pair_spring_next_.resize(n_pairs);
+  alignas(32) std::array<double, 4 * 27> shift_quads;  // the shifts as the pair blocks load them
+  if (plain)
+    for (int c = 0; c < 27; ++c)
+      for (int a = 0; a < 4; ++a) shift_quads[4 * c + a] = a < 3 ? shifts[c][a] : 0.0;
+  const PlainPairInputs plain_in{{pair_i_.data(), pair_j_.data(), pair_shift_.data(), shift_quads.data(),
+                                  flat(x_), flat(v_), flat(w_), radius_inv_mass_.data()},
+                                 material_.data(), &table_.pair(0, 0), table_.size(), dt,
+                                 flat(pair_spring_), flat(pair_spring_next_), flat(pair_out_)};
   // The plain kernel goes in chunks of 512 pairs (those of the row shares), rows in chunks of 128;
   // serial, each loop is one call over everything. Nothing is allocated here: a falling seed's step
   // costs a few µs, and shares built anew at every step made the rebound test 35–50 % slower.
@@ -1288,7 +1308,7 @@ void System::compute_forces(bool closing_kick) {
   auto add_j_sides = [&](std::size_t i, Vec3& f, Vec3& t) {
     Quad fq = quad(f), tq = quad(t);
     for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q)
-      add_pair_result<true>(pair_lines + 8 * std::size_t{tr_pair_[q]}, radius_[i], fq, tq);
+      add_pair_result<true>(pair_lines + 8 * std::size_t{tr_line_[q]}, radius_[i], fq, tq);
     f = vec3(fq), t = vec3(tq);
   };
   // The closing kick runs over each chunk of rows, which are then particles (every particle has a
@@ -1305,6 +1325,11 @@ void System::compute_forces(bool closing_kick) {
         // One material: the pair constants are the same in every lane (no gathers for them).
         if (table_.size() == 1) plain_hertz_pairs<true>(plain_in, p0, p1, worst, count);
         else plain_hertz_pairs<false>(plain_in, p0, p1, worst, count);
+        // This chunk's cross lines, copied while they are in this core's L1.
+        auto c = std::lower_bound(cross_lines_.begin(), cross_lines_.end(), p0,
+                                  [](const CrossLine& a, std::size_t p) { return a.pair < p; });
+        for (; c != cross_lines_.end() && c->pair < p1; ++c)
+          std::memcpy(&pair_out_[c->copy], &pair_out_[c->pair], sizeof(PlainPairResult));
       });
 #pragma omp barrier
     }

@@ -393,6 +393,20 @@ private:
     double unused;
   };
   std::vector<PlainPairResult> pair_out_;
+  // With two or more thread shares, the plain kernel's j sides that a share's rows read from pairs
+  // of another share's rows (the cross pairs, along the faces between shares). Every such line was
+  // written by the other core, and one cache line costs ~250 ns between this machine kind's vCPUs;
+  // read in transpose order they came at random, one wait after another. So the kernel copies each
+  // cross pair's line, right after computing it, to pair_out_[copy] (past the n_pairs lines, in the
+  // order the reading share takes them), and the reading share streams them: tr_line_[q] is the
+  // line transpose entry q reads, tr_pair_[q] itself or its copy. Same values, so the same bits.
+  struct CrossLine {
+    std::uint32_t pair, copy;
+  };
+  std::vector<CrossLine> cross_lines_;  // sorted by pair
+  std::vector<std::uint32_t> tr_line_;
+  // Sets cross_lines_ and tr_line_ for the force passes' shares force_share_ (n_shares of them).
+  void place_cross_lines(std::size_t n_shares);
   std::vector<double> radius_inv_mass_;  // (R, 1/m) per particle for the plain kernel's pair blocks, set at each rebuild
   std::vector<PairSlot> pair_slot_;  // general law only (empty for the plain kernel), as pair_active_
   std::vector<char> pair_active_;
