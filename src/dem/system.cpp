@@ -1325,7 +1325,7 @@ void System::compute_forces(bool closing_kick) {
         // One material: the pair constants are the same in every lane (no gathers for them).
         if (table_.size() == 1) plain_hertz_pairs<true>(plain_in, p0, p1, worst, count);
         else plain_hertz_pairs<false>(plain_in, p0, p1, worst, count);
-        // This chunk's cross lines, copied while they are in this core's L1.
+        // This chunk's cross lines, copied while this core still holds them in its cache.
         auto c = std::lower_bound(cross_lines_.begin(), cross_lines_.end(), p0,
                                   [](const CrossLine& a, std::size_t p) { return a.pair < p; });
         for (; c != cross_lines_.end() && c->pair < p1; ++c)

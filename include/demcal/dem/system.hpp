@@ -394,12 +394,14 @@ private:
   };
   std::vector<PlainPairResult> pair_out_;
   // With two or more thread shares, the plain kernel's j sides that a share's rows read from pairs
-  // of another share's rows (the cross pairs, along the faces between shares). Every such line was
-  // written by the other core, and one cache line costs ~250 ns between this machine kind's vCPUs;
-  // read in transpose order they came at random, one wait after another. So the kernel copies each
-  // cross pair's line, right after computing it, to pair_out_[copy] (past the n_pairs lines, in the
-  // order the reading share takes them), and the reading share streams them: tr_line_[q] is the
-  // line transpose entry q reads, tr_pair_[q] itself or its copy. Same values, so the same bits.
+  // of another share's rows (the cross pairs, along the faces between shares; always read by the
+  // later share, since a pair's row is its lower index). Every such line was written by the other
+  // core, and a line costs 226-265 ns between this machine kind's vCPUs (experiments/core-latency);
+  // read in transpose order they were scattered over the other share's lines. So the kernel
+  // copies each cross pair's line, right after computing it, to pair_out_[copy] (past the n_pairs
+  // lines, in the order the reading share takes them), and the reading share streams them:
+  // tr_line_[q] is the line transpose entry q reads, tr_pair_[q] itself or its copy. Same values,
+  // so the same bits.
   struct CrossLine {
     std::uint32_t pair, copy;
   };
