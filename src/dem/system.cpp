@@ -324,8 +324,8 @@ template <bool one_material>
 void plain_hertz_pairs(const PlainPairInputs& in, std::size_t p0, std::size_t p1, double& worst,
                        std::size_t& count) {
   // 17 KB on the thread's stack, not initialised: each stage writes what the next reads.
-  static_assert(sizeof(PairBlock) + sizeof(PairGeometry) + sizeof(PairSprings) <= 24 * 1024,
-                "the kernel's three blocks are meant to stay in half of the 48 KB L1 (see PairBlock::capacity)");
+  static_assert(sizeof(PairBlock) + sizeof(PairGeometry) + sizeof(PairSprings) <= l1_data_cache_bytes / 2,
+                "the kernel's three blocks are meant to stay in half of the L1 (see PairBlock::capacity)");
   PairBlock block;
   PairGeometry geometry;
   PairSprings springs;

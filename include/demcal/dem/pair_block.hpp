@@ -13,11 +13,14 @@
 
 namespace demcal::dem {
 
+// The L1 data cache of this machine kind's core (Zen 5: getconf LEVEL1_DCACHE_SIZE) [bytes].
+constexpr std::size_t l1_data_cache_bytes = 48 * 1024;
+
 struct PairBlock {
   // 64 pairs: this block (15 arrays of 512 B) and the kernel's two staging blocks after it (19 more
-  // arrays) are 17 KB, inside the 48 KB L1 data cache of this machine kind's core (Zen 5). At 256
-  // pairs they were 68 KB, and the stages read each other's output back from L2; 64 was 1.05-1.07x
-  // faster than 256 at 5,000 spheres and 1.04-1.09x at 20,000, 32 no faster than 64 (side by side).
+  // arrays) are 17 KB, inside l1_data_cache_bytes. At 256 pairs they were 68 KB, and the stages read
+  // each other's output back from L2; 64 was 1.05-1.07x faster than 256 at 5,000 spheres and
+  // 1.04-1.09x at 20,000; 32 was 1.03x faster than 256 and not clearly different from 64 (side by side).
   static constexpr std::size_t capacity = 64;
   alignas(64) double dx[capacity], dy[capacity], dz[capacity];
   alignas(64) double dvx[capacity], dvy[capacity], dvz[capacity];
