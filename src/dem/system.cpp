@@ -81,8 +81,6 @@ template <bool j_side>
 inline Quad quad(const Vec3& v) { return Quad{v[0], v[1], v[2], 0.0}; }
 inline Vec3 vec3(const Quad& q) { return Vec3(q[0], q[1], q[2]); }
 
-// The flat kicks' chunk of work stealing [particles].
-constexpr std::size_t flat_kick_chunk = 512;
 // How many rows ahead the row pass fetches a particle's wall histories: a plain bed's row takes
 // 30–60 ns (perf's share of a step), so 16 rows are several memory latencies.
 constexpr std::size_t wall_prefetch_rows = 16;
@@ -1211,7 +1209,7 @@ void System::rebuild_neighbours() {
   list_valid_ = true;
 }
 
-void System::compute_forces(bool closing_kick) {
+bool System::compute_forces(bool closing_kick, bool opening_kick) {
   const std::size_t n = x_.size(), nw = walls_.size(), nm = meshes_.size();
   if (nm > 0 && mesh_reach_ < 0.0) prepare_meshes();
   if (mesh_jkr_len_.size() != n * nm) {
@@ -1317,9 +1315,28 @@ void System::compute_forces(bool closing_kick) {
   // (the plain kernel's, or the general law's pair slots in pass 2) and their own particles.
   if (closing_kick && !(n_rows == n && moving_.size() == n && bodies_.empty()))
     throw std::logic_error("compute_forces: the fused closing kick needs every particle a moving free sphere");
+  if (opening_kick && !closing_kick) throw std::logic_error("compute_forces: the fused opening kick comes with the closing one");
   const FlatKickArrays kick = flat_kick_arrays();
+  // The opening kick goes over the same shares as the passes (rows are particles here), a share per
+  // thread without stealing: a chunk taken by the other thread would have its lines read back by
+  // its owner in the kernel straight after (two threads, 5,000 spheres: stealing made the step 3 %
+  // slower over 6 alternated runs). Each share's largest drift goes to its slot, and every thread
+  // decides from all slots, after the barrier, whether the list still holds.
+  drift_slots_.resize(n_shares);
+  auto list_holds = [&] {
+    double max_disp2 = 0.0;
+    for (std::size_t s = 0; s < n_shares; ++s) max_disp2 = std::max(max_disp2, drift_slots_[s].max_disp2);
+    return list_holds_after(max_disp2);
+  };
   auto passes = [&](double& worst, std::size_t& count, double& probe) {
     const std::size_t me = parallel ? static_cast<std::size_t>(omp_get_thread_num()) : 0;
+    const auto team = static_cast<std::uint32_t>(parallel ? omp_get_num_threads() : 1);
+    if (opening_kick) {
+      for (std::size_t s = me; s < n_shares; s += team)
+        drift_slots_[s].max_disp2 = flat_half_kicks<true>(kick, force_share_[s], force_share_[s + 1], dt);
+      pass_barrier_.arrive_and_wait(team);
+      if (!list_holds()) return;
+    }
     if (plain) {
       kernel_chunks_.run(me, [&](std::size_t p0, std::size_t p1) {
         // One material: the pair constants are the same in every lane (no gathers for them).
@@ -1331,7 +1348,7 @@ void System::compute_forces(bool closing_kick) {
         for (; c != cross_lines_.end() && c->pair < p1; ++c)
           std::memcpy(&pair_out_[c->copy], &pair_out_[c->pair], sizeof(PlainPairResult));
       });
-#pragma omp barrier
+      pass_barrier_.arrive_and_wait(team);
     }
     row_chunks_.run(me, [&](std::size_t r0, std::size_t r1) {
       for (std::size_t r = r0; r < r1; ++r) {
@@ -1493,7 +1510,7 @@ void System::compute_forces(bool closing_kick) {
     });
     if (plain) return;
     // Pass 2: the j sides, once every pair's slot is written.
-#pragma omp barrier
+    pass_barrier_.arrive_and_wait(team);
     j_side_chunks_.run(me, [&](std::size_t r0, std::size_t r1) {
       for (std::size_t r = r0; r < r1; ++r) {
         const std::size_t i = force_rows_[r];
@@ -1519,10 +1536,12 @@ void System::compute_forces(bool closing_kick) {
   } else {
     passes(worst, count, probe);
   }
+  if (opening_kick && !list_holds()) return false;
   if (plain) std::swap(pair_spring_, pair_spring_next_);
   worst_overlap_ratio_ = worst;
   contact_count_ = count;
   if (closing_kick) non_finite_ = !(probe == 0.0);
+  return true;
 }
 
 void System::step() {
@@ -1559,22 +1578,23 @@ void System::step() {
   // the kicks run over flat arrays, vectorised, instead of per particle through half_kick (the same
   // arithmetic; the two kicks were a sixth of a plain bed's step).
   const bool flat_kicks = bodies_.empty() && n_moving == x_.size() && !options_.air.enabled && !any_external_force_;
-  // The flat kicks go over the force passes' shares (there rows are particles), so that a thread
-  // kicks and drifts the particles whose forces it summed; equal shares if those are not yet made.
+  // The walls move first: the kicks do not read them, and the flat kicks' step kicks inside the
+  // force region (compute_forces with both kicks), after which the walls must be in place.
+  move_walls(dt);
+  time_ += dt;
   if (flat_kicks) {
-    const std::size_t n_shares = parallel ? static_cast<std::size_t>(nt) : 1;
-    const bool rows = force_share_.size() == n_shares + 1 && force_share_.back() == n_moving;
-    kick_chunks_.reset(n_shares, flat_kick_chunk,
-                       [&](std::size_t c) { return rows ? force_share_[c] : c * n_moving / n_shares; });
+    // One parallel region for the whole step (the opening kick, the forces, the closing kick),
+    // not one for the kicks and one for the forces: each region costs its fork and join, ~5 µs on
+    // two threads (a 5,000-sphere bed's step is ~200 µs). A step that needs a new list leaves it
+    // after the kick, and the forces follow the rebuild.
+    if (!compute_forces(true, true)) {
+      rebuild_neighbours();
+      compute_forces(true);
+    }
+    if (non_finite_ || !(worst_overlap_ratio_ <= options_.max_overlap_fraction)) report_instability();
+    return;
   }
   auto kick_drift = [&](double& max_disp2) {
-    if (flat_kicks) {
-      const FlatKickArrays fk = flat_kick_arrays();
-      kick_chunks_.run(parallel ? static_cast<std::size_t>(omp_get_thread_num()) : 0, [&](std::size_t i0, std::size_t i1) {
-        max_disp2 = std::max(max_disp2, flat_half_kicks<true>(fk, i0, i1, dt));
-      });
-      return;
-    }
 #pragma omp for schedule(static) nowait
     for (std::size_t q = 0; q < n_moving; ++q) {
       const std::size_t i = moving_[q];
@@ -1592,32 +1612,7 @@ void System::step() {
     kick_drift(max_disp2);
   }
   max_disp2 = std::max(max_disp2, move_groups(dt));
-  for (PlaneWall& w : walls_) {
-    const double wn = w.angular_velocity.norm();
-    if (wn > 0.0) {
-      const Eigen::AngleAxisd turn(wn * dt, w.angular_velocity / wn);
-      w.point = w.pivot + turn * (w.point - w.pivot);
-      w.normal = (turn * w.normal).normalized();
-    }
-    w.point += dt * w.velocity;
-    w.pivot += dt * w.velocity;
-  }
-  for (MeshWall& m : meshes_) {
-    const double wn = m.angular_velocity.norm();
-    const bool moves = wn > 0.0 || m.velocity.squaredNorm() > 0.0;
-    if (!moves) continue;  // a translation, even by zero, invalidates the mesh's search grid
-    if (wn > 0.0) m.mesh.rotate(m.pivot, m.angular_velocity / wn, wn * dt);
-    m.mesh.translate(dt * m.velocity);
-    m.pivot += dt * m.velocity;
-    mesh_reach_ = -1.0;  // grids and boxes follow the mesh
-  }
-  time_ += dt;
-  if (!(max_disp2 < 0.25 * skin_ * skin_)) rebuild_neighbours();
-  if (flat_kicks) {
-    compute_forces(true);  // with the closing kick
-    if (non_finite_ || !(worst_overlap_ratio_ <= options_.max_overlap_fraction)) report_instability();
-    return;
-  }
+  if (!list_holds_after(max_disp2)) rebuild_neighbours();
   compute_forces();
   kick_bodies(half);
   for (const Body& b : bodies_) place_members(b, body_omega(b, b.q));
@@ -1642,6 +1637,28 @@ void System::step() {
   }
   non_finite_ = bad;
   if (bad || !(worst_overlap_ratio_ <= options_.max_overlap_fraction)) report_instability();
+}
+
+void System::move_walls(double dt) {
+  for (PlaneWall& w : walls_) {
+    const double wn = w.angular_velocity.norm();
+    if (wn > 0.0) {
+      const Eigen::AngleAxisd turn(wn * dt, w.angular_velocity / wn);
+      w.point = w.pivot + turn * (w.point - w.pivot);
+      w.normal = (turn * w.normal).normalized();
+    }
+    w.point += dt * w.velocity;
+    w.pivot += dt * w.velocity;
+  }
+  for (MeshWall& m : meshes_) {
+    const double wn = m.angular_velocity.norm();
+    const bool moves = wn > 0.0 || m.velocity.squaredNorm() > 0.0;
+    if (!moves) continue;  // a translation, even by zero, invalidates the mesh's search grid
+    if (wn > 0.0) m.mesh.rotate(m.pivot, m.angular_velocity / wn, wn * dt);
+    m.mesh.translate(dt * m.velocity);
+    m.pivot += dt * m.velocity;
+    mesh_reach_ = -1.0;  // grids and boxes follow the mesh
+  }
 }
 
 void System::report_instability() const {

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "demcal/core/spin_barrier.hpp"
 #include "demcal/core/stealing_shares.hpp"
 #include "demcal/dem/clump.hpp"
 #include "demcal/dem/contact_law.hpp"
@@ -249,12 +250,21 @@ private:
   // sphere under F/m + g alone, the flat kicks' case), each chunk of particles then gets its
   // closing half-kick right after its sums, without waiting for the other threads (one barrier
   // and one parallel region fewer per step), and non_finite_ tells whether any x, v or ω is then
-  // not finite.
-  void compute_forces(bool closing_kick = false);
+  // not finite. With opening_kick as well (the flat kicks' step), the same parallel region first
+  // gives each thread's share of particles its opening half-kick and drift, x += Δt·v; if a
+  // particle has then moved a quarter of the skin from where the list was built, it returns false
+  // with no force computed (the caller rebuilds the list, then calls it with closing_kick alone).
+  bool compute_forces(bool closing_kick = false, bool opening_kick = false);
   // The flat kicks' view of the arrays; made anew for each kick, since a rebuild may renumber, and
   // so reallocate, them.
   FlatKickArrays flat_kick_arrays();
   void validate_time_step() const;
+  // Whether the neighbour list still holds after every particle has moved at most √max_disp2 [m]
+  // from where it was built: no pair can then have closed by more than the skin (both its spheres
+  // moved half of it).
+  bool list_holds_after(double max_disp2) const { return max_disp2 < 0.25 * skin_ * skin_; }
+  // Moves the plane walls and meshes that move (translation, rotation about a pivot) by one step dt [s].
+  void move_walls(double dt);
   [[noreturn]] void report_instability() const;
   struct Body {
     Vec3 x, v, L;                  // centre of mass, velocity, world angular momentum
@@ -422,9 +432,16 @@ private:
   std::size_t rebuilds_ = 0;
   std::size_t reorders_ = 0;
   std::size_t next_reorder_rebuild_ = 1;
-  // The work-stealing shares of the step's loops (plain kernel, row sums, pass 2, opening flat
-  // kick), reset at every step and kept so that a step allocates nothing.
-  core::StealingShares kernel_chunks_, row_chunks_, j_side_chunks_, kick_chunks_;
+  // The work-stealing shares of the force loops (plain kernel, row sums, pass 2), reset at every
+  // step and kept so that a step allocates nothing.
+  core::StealingShares kernel_chunks_, row_chunks_, j_side_chunks_;
+  // The barrier between the force region's passes, and each thread's largest |x − x_build|² [m²]
+  // after the fused opening kick (a line each, as every thread writes its own).
+  core::SpinBarrier pass_barrier_;
+  struct alignas(64) DriftSlot {
+    double max_disp2 = 0.0;
+  };
+  std::vector<DriftSlot> drift_slots_;
   // Instability found during a parallel loop, reported afterwards.
   double worst_overlap_ratio_ = 0.0;
   bool non_finite_ = false;
