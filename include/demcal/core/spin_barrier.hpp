@@ -1,13 +1,14 @@
 // A barrier for the threads of one team that waits by spinning, not by sleeping in the kernel.
 //
 // Why not OpenMP's barrier or std::barrier: on this project's machines a system call costs 1 µs
-// (a futex wake, timed by a loop of 200,000), and libgomp makes one at every barrier, fork and join
-// whether or not a thread sleeps (strace -c of a 5,000-sphere bench on two threads: 216,740 futex
-// calls in 43,000 steps, five per step); std::barrier (libstdc++ 12) puts a waiter to sleep after
-// a few spins, and waking it costs more. That bed's step takes ~200 µs, so each call is ~0.5 % of
-// it. The threads of the team should each have a core (as OpenMP's team does); if they have not,
-// a waiter yields its core after spin_limit spins, so a team larger than the machine is slower but
-// still correct. No equation: arrival k of n (0-based) in a round is the last if k = n − 1.
+// (a futex wake, timed by a loop of 200,000), and libgomp made one at every barrier, fork and join
+// of a DEM step (strace -c of a 5,000-sphere bench on two threads: 216,740 futex calls in 43,000
+// steps, five per step); std::barrier (libstdc++ 12) puts a waiter to sleep in a futex after 16
+// spins (bits/atomic_wait.h), and waking it costs more. That bed's step takes ~200 µs, so each
+// call is ~0.5 % of it. The threads of the team should each have a core (as OpenMP's team does);
+// if they have not, a waiter yields its core after spin_limit spins, so a team larger than the
+// machine is slower but still correct. No equation: arrival k of n (0-based) in a round is the
+// last if k = n − 1.
 #pragma once
 #include <atomic>
 #include <cstdint>
