@@ -826,6 +826,106 @@ void System::renumber_slots(const std::vector<std::uint32_t>& order) {
   pair_i_.clear(), pair_shift_.clear(), pair_cut2_.clear(), pair_jkr_len_.clear(), pair_slot_.clear();
 }
 
+[[gnu::always_inline]] inline bool System::near_a_plane_wall(std::size_t i) const {
+  const std::size_t nw = walls_.size();
+  for (std::size_t k = 0; k < nw; ++k) {
+    const std::size_t s = i * nw + k;
+    if (wall_active_[s] || wall_overlap(i, walls_[k]) > jkr::scaled_gap_min * wall_jkr_len_[s]) return true;
+  }
+  return false;
+}
+
+ContactInput System::wall_contact_input(std::size_t i, const Vec3& normal, double overlap, const Vec3& v_wall,
+                                        double jkr_length) const {
+  ContactInput in;
+  in.n = normal;
+  in.overlap = overlap;
+  in.r_eff = radius_[i];
+  in.lever_i = radius_[i] - 0.5 * overlap;
+  in.lever_j = 0.0;
+  in.w_i = w_[i];
+  in.w_j = Vec3::Zero();
+  in.v_rel = v_[i] - in.lever_i * w_[i].cross(normal) - v_wall;
+  in.inv_mass_i = inv_mass_[i];
+  in.inv_mass_j = 0.0;
+  in.inv_inertia_i = inv_inertia_[i];
+  in.inv_inertia_j = 0.0;
+  in.dt = dt_;
+  in.jkr_length = jkr_length;
+  return in;
+}
+
+void System::add_plane_walls(std::size_t i, Vec3& f, Vec3& t, double& worst, std::size_t& count) {
+  const std::size_t nw = walls_.size();
+  const double ri = radius_[i];
+  for (std::size_t k = 0; k < nw; ++k) {
+    const PlaneWall& wall = walls_[k];
+    const std::size_t s = i * nw + k;
+    const double len = wall_jkr_len_[s];
+    const double overlap = wall_overlap(i, wall);
+    bool act = false;
+    ContactOutput out;
+    ContactInput in;
+    if (overlap > jkr::scaled_gap_min * len) {
+      worst = std::max(worst, overlap / ri);
+      const Vec3 contact_point = x_[i] - (ri - 0.5 * overlap) * wall.normal;
+      in = wall_contact_input(i, wall.normal, overlap, rigid_velocity(wall, contact_point), len);
+      act = evaluate_contact(table_.pair(material_[i], wall.material), in, wall_hist_[s], out);
+    } else if (wall_active_[s]) {
+      wall_hist_[s] = ContactHistory{};
+    }
+    wall_active_[s] = act;
+    if (act) {
+      f += out.force;
+      t += out.roll_torque_i - in.lever_i * in.n.cross(out.force);
+      wall_slot_[s] = out.force;
+      ++count;
+    } else {
+      wall_slot_[s].setZero();
+    }
+  }
+}
+
+void System::add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& worst, std::size_t& count) {
+  const std::size_t nm = meshes_.size();
+  const double ri = radius_[i];
+  for (std::size_t k = 0; k < nm; ++k) {
+    Vec3& slot = mesh_slot_[i * nm + k];
+    slot.setZero();
+    const auto& box = mesh_box_[k];
+    const bool near = (x_[i].array() >= box.first.array()).all() && (x_[i].array() <= box.second.array()).all();
+    auto& hist = mesh_hist_[i];
+    if (!near) {
+      if (!hist.empty())
+        std::erase_if(hist, [&](const MeshContactState& c) { return c.mesh == k; });
+      continue;
+    }
+    const MeshWall& mw = meshes_[k];
+    const PairConstants& pc = table_.pair(material_[i], mw.material);
+    const double len = mesh_jkr_len_[i * nm + k];
+    const double range = -jkr::scaled_gap_min * len;
+    std::vector<MeshContactState> kept;
+    for (const MeshContact& mc : mw.mesh.sphere_contacts(x_[i], ri, range)) {
+      const double overlap = ri - mc.distance;
+      if (!(overlap > jkr::scaled_gap_min * len)) continue;
+      MeshContactState state{static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(mc.triangle), ContactHistory{}};
+      for (const auto& h : hist)
+        if (h.mesh == state.mesh && h.triangle == state.triangle) state.history = h.history;
+      worst = std::max(worst, overlap / ri);
+      const ContactInput in = wall_contact_input(i, mc.normal, overlap, rigid_velocity(mw, mc.point), len);
+      ContactOutput out;
+      if (!evaluate_contact(pc, in, state.history, out)) continue;
+      f += out.force;
+      t += out.roll_torque_i - in.lever_i * in.n.cross(out.force);
+      slot += out.force;
+      ++count;
+      kept.push_back(state);
+    }
+    std::erase_if(hist, [&](const MeshContactState& c) { return c.mesh == k; });
+    hist.insert(hist.end(), kept.begin(), kept.end());
+  }
+}
+
 void System::place_cross_lines(std::size_t n_shares) {
   const std::size_t n_pairs = pair_j_.size();
   std::vector<std::uint32_t> share_of(x_.size(), 0);
@@ -1297,18 +1397,10 @@ bool System::compute_forces(bool closing_kick, bool opening_kick) {
   } else {
     j_side_chunks_.reset(n_shares, 128, row_share);
   }
-  // The plain kernel's j sides of particle i, added after its own row and walls (the order the
-  // general law's pass 2 adds them in, so both give the same sums for the same pair forces).
   // The kernel stores and add_pair_result reads the line by offset: (F, δ) at 0, n × F_t at 4.
   static_assert(offsetof(PlainPairResult, overlap) == 3 * sizeof(double) &&
                 offsetof(PlainPairResult, moment) == 4 * sizeof(double) && sizeof(PlainPairResult) == 8 * sizeof(double));
   const double* pair_lines = flat(pair_out_);
-  auto add_j_sides = [&](std::size_t i, Vec3& f, Vec3& t) {
-    Quad fq = quad(f), tq = quad(t);
-    for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q)
-      add_pair_result<true>(pair_lines + 8 * std::size_t{tr_line_[q]}, radius_[i], fq, tq);
-    f = vec3(fq), t = vec3(tq);
-  };
   // The closing kick runs over each chunk of rows, which are then particles (every particle has a
   // row and force_rows_ is 0, 1, …, n − 1), right after its last sums: the thread kicks the
   // particles whose forces it has just made, while the rows of the others read only pair results
@@ -1350,165 +1442,100 @@ bool System::compute_forces(bool closing_kick, bool opening_kick) {
       });
       pass_barrier_.arrive_and_wait(team);
     }
+    if (plain) {
+      // The plain kernel's rows: a row sums its own pairs' lines, its walls and meshes, then its
+      // j sides (the order the general law's two passes add them in). The general law's body is
+      // not in this loop: inlined, it left the loop short of registers (its sums went through the
+      // stack).
+      row_chunks_.run(me, [&](std::size_t r0, std::size_t r1) {
+        for (std::size_t r = r0; r < r1; ++r) {
+          const std::size_t i = force_rows_[r];
+          // The wall histories (72 B a particle and wall) of a bed's floor layer are every ~8th
+          // particle's, read once a step: at 20,000 spheres they had left the cache, and the wait
+          // for them was 10 % of a plain bed's step in perf (at 5,000 spheres 2 %); fetched 16 rows
+          // ahead, 1 %. The first wall's entry: its spring (first bytes) and its last fields. Only
+          // for the plain kernel's beds, where it was measured: on the JKR bed two side-by-side
+          // rounds gave 0.96 and 0.97×, within the noise but below 1.
+          if (nw > 0 && r + wall_prefetch_rows < n_rows) {
+            const auto* ahead = reinterpret_cast<const char*>(&wall_hist_[force_rows_[r + wall_prefetch_rows] * nw]);
+            __builtin_prefetch(ahead);
+            __builtin_prefetch(ahead + sizeof(ContactHistory) - 1);
+          }
+          const double ri = radius_[i];
+          Quad fq{}, tq{};
+          for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p)
+            add_pair_result<false>(pair_lines + 8 * std::size_t{p}, ri, fq, tq);
+          const bool walls = nw > 0 && near_a_plane_wall(i);
+          if (group_of_[i] < 0 && (walls || nm > 0)) {  // a glued bed does not touch the walls it is glued to
+            Vec3 f = vec3(fq), t = vec3(tq);
+            if (walls) add_plane_walls(i, f, t, worst, count);
+            if (nm > 0) add_mesh_contacts(i, f, t, worst, count);
+            fq = quad(f), tq = quad(t);
+          }
+          for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q)
+            add_pair_result<true>(pair_lines + 8 * std::size_t{tr_line_[q]}, ri, fq, tq);
+          f_[i] = vec3(fq);
+          t_[i] = vec3(tq);
+        }
+        if (closing_kick) probe = std::max(probe, flat_half_kicks<false>(kick, r0, r1, 0.0));
+      });
+      return;
+    }
     row_chunks_.run(me, [&](std::size_t r0, std::size_t r1) {
       for (std::size_t r = r0; r < r1; ++r) {
         const std::size_t i = force_rows_[r];
-        // The wall histories (72 B a particle and wall) of a bed's floor layer are every ~8th
-        // particle's, read once a step: at 20,000 spheres they had left the cache, and the wait
-        // for them was 10 % of a plain bed's step in perf (at 5,000 spheres 2 %); fetched 16 rows
-        // ahead, 1 %. The first wall's entry: its spring (first bytes) and its last fields. Only
-        // for the plain kernel's beds, where it was measured: on the JKR bed two side-by-side
-        // rounds gave 0.96 and 0.97×, within the noise but below 1.
-        if (plain && nw > 0 && r + wall_prefetch_rows < n_rows) {
-          const auto* ahead = reinterpret_cast<const char*>(&wall_hist_[force_rows_[r + wall_prefetch_rows] * nw]);
-          __builtin_prefetch(ahead);
-          __builtin_prefetch(ahead + sizeof(ContactHistory) - 1);
-        }
         Vec3 f = Vec3::Zero(), t = Vec3::Zero();
         const Vec3 xi = x_[i], vi = v_[i], wi = w_[i];
         const double ri = radius_[i];
         const std::uint32_t mi = material_[i];
-        if (plain) {  // the pairs' forces are in pair_out_; summed here in row order
-          Quad fq{}, tq{};
-          for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p)
-            add_pair_result<false>(pair_lines + 8 * std::size_t{p}, ri, fq, tq);
-          f = vec3(fq), t = vec3(tq);
-        } else {
-          for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
-            const std::uint32_t j = pair_j_[p];
-            const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
-            const double dist2 = d.squaredNorm();
-            if (dist2 >= pair_cut2_[p]) {
-              if (pair_active_[p]) {
-                pair_hist_[p] = ContactHistory{};
-                pair_active_[p] = 0;
-              }
-              continue;
+        for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+          const std::uint32_t j = pair_j_[p];
+          const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
+          const double dist2 = d.squaredNorm();
+          if (dist2 >= pair_cut2_[p]) {
+            if (pair_active_[p]) {
+              pair_hist_[p] = ContactHistory{};
+              pair_active_[p] = 0;
             }
-            const double rj = radius_[j];
-            const double dist = std::sqrt(dist2);
-            ContactInput in;
-            in.n = d / dist;
-            in.overlap = ri + rj - dist;
-            worst = std::max(worst, in.overlap / std::min(ri, rj));
-            in.r_eff = ri * rj / (ri + rj);
-            in.lever_i = ri - 0.5 * in.overlap;
-            in.lever_j = rj - 0.5 * in.overlap;
-            in.w_i = wi;
-            in.w_j = w_[j];
-            in.v_rel = vi - v_[j] - in.lever_i * wi.cross(in.n) - in.lever_j * in.w_j.cross(in.n);
-            in.inv_mass_i = inv_mass_[i];
-            in.inv_mass_j = inv_mass_[j];
-            in.inv_inertia_i = inv_inertia_[i];
-            in.inv_inertia_j = inv_inertia_[j];
-            in.dt = dt;
-            in.jkr_length = pair_jkr_len_[p];
-            ContactOutput out;
-            const bool act = evaluate_contact(table_.pair(mi, material_[j]), in, pair_hist_[p], out);
-            pair_active_[p] = act;
-            if (act) {
-              const Vec3 nxf = in.n.cross(out.force);
-              f += out.force;
-              t += out.roll_torque_i - in.lever_i * nxf;
-              pair_slot_[p] = PairSlot{-out.force, out.roll_torque_j - in.lever_j * nxf};
-              ++count;
-            }
-          }
-        }
-        if (group_of_[i] >= 0) {  // a glued bed does not touch the walls it is glued to
-          if (plain) add_j_sides(i, f, t);
-          f_[i] = f;
-          t_[i] = t;
-          continue;
-        }
-        // A contact with a kinematic wall (plane or mesh) whose surface moves at v_wall at the contact.
-        auto wall_input = [&](const Vec3& normal, double overlap, const Vec3& v_wall, double len) {
-          ContactInput in;
-          in.n = normal;
-          in.overlap = overlap;
-          in.r_eff = ri;
-          in.lever_i = ri - 0.5 * overlap;
-          in.lever_j = 0.0;
-          in.w_i = wi;
-          in.w_j = Vec3::Zero();
-          in.v_rel = vi - in.lever_i * wi.cross(normal) - v_wall;
-          in.inv_mass_i = inv_mass_[i];
-          in.inv_mass_j = 0.0;
-          in.inv_inertia_i = inv_inertia_[i];
-          in.inv_inertia_j = 0.0;
-          in.dt = dt;
-          in.jkr_length = len;
-          return in;
-        };
-        for (std::size_t k = 0; k < nw; ++k) {
-          const PlaneWall& wall = walls_[k];
-          const std::size_t s = i * nw + k;
-          const double len = wall_jkr_len_[s];
-          const double overlap = wall_overlap(i, wall);
-          bool act = false;
-          ContactOutput out;
-          ContactInput in;
-          if (overlap > jkr::scaled_gap_min * len) {
-            worst = std::max(worst, overlap / ri);
-            const Vec3 contact_point = xi - (ri - 0.5 * overlap) * wall.normal;
-            in = wall_input(wall.normal, overlap, rigid_velocity(wall, contact_point), len);
-            act = evaluate_contact(table_.pair(mi, wall.material), in, wall_hist_[s], out);
-          } else if (wall_active_[s]) {
-            wall_hist_[s] = ContactHistory{};
-          }
-          wall_active_[s] = act;
-          if (act) {
-            f += out.force;
-            t += out.roll_torque_i - in.lever_i * in.n.cross(out.force);
-            wall_slot_[s] = out.force;
-            ++count;
-          } else {
-            wall_slot_[s].setZero();
-          }
-        }
-        for (std::size_t k = 0; k < nm; ++k) {
-          Vec3& slot = mesh_slot_[i * nm + k];
-          slot.setZero();
-          const auto& box = mesh_box_[k];
-          const bool near = (xi.array() >= box.first.array()).all() && (xi.array() <= box.second.array()).all();
-          auto& hist = mesh_hist_[i];
-          if (!near) {
-            if (!hist.empty())
-              std::erase_if(hist, [&](const MeshContactState& c) { return c.mesh == k; });
             continue;
           }
-          const MeshWall& mw = meshes_[k];
-          const PairConstants& pc = table_.pair(mi, mw.material);
-          const double len = mesh_jkr_len_[i * nm + k];
-          const double range = -jkr::scaled_gap_min * len;
-          std::vector<MeshContactState> kept;
-          for (const MeshContact& mc : mw.mesh.sphere_contacts(xi, ri, range)) {
-            const double overlap = ri - mc.distance;
-            if (!(overlap > jkr::scaled_gap_min * len)) continue;
-            MeshContactState state{static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(mc.triangle), ContactHistory{}};
-            for (const auto& h : hist)
-              if (h.mesh == state.mesh && h.triangle == state.triangle) state.history = h.history;
-            worst = std::max(worst, overlap / ri);
-            const ContactInput in =
-                wall_input(mc.normal, overlap, rigid_velocity(mw, mc.point), len);
-            ContactOutput out;
-            if (!evaluate_contact(pc, in, state.history, out)) continue;
+          const double rj = radius_[j];
+          const double dist = std::sqrt(dist2);
+          ContactInput in;
+          in.n = d / dist;
+          in.overlap = ri + rj - dist;
+          worst = std::max(worst, in.overlap / std::min(ri, rj));
+          in.r_eff = ri * rj / (ri + rj);
+          in.lever_i = ri - 0.5 * in.overlap;
+          in.lever_j = rj - 0.5 * in.overlap;
+          in.w_i = wi;
+          in.w_j = w_[j];
+          in.v_rel = vi - v_[j] - in.lever_i * wi.cross(in.n) - in.lever_j * in.w_j.cross(in.n);
+          in.inv_mass_i = inv_mass_[i];
+          in.inv_mass_j = inv_mass_[j];
+          in.inv_inertia_i = inv_inertia_[i];
+          in.inv_inertia_j = inv_inertia_[j];
+          in.dt = dt;
+          in.jkr_length = pair_jkr_len_[p];
+          ContactOutput out;
+          const bool act = evaluate_contact(table_.pair(mi, material_[j]), in, pair_hist_[p], out);
+          pair_active_[p] = act;
+          if (act) {
+            const Vec3 nxf = in.n.cross(out.force);
             f += out.force;
-            t += out.roll_torque_i - in.lever_i * in.n.cross(out.force);
-            slot += out.force;
+            t += out.roll_torque_i - in.lever_i * nxf;
+            pair_slot_[p] = PairSlot{-out.force, out.roll_torque_j - in.lever_j * nxf};
             ++count;
-            kept.push_back(state);
           }
-          std::erase_if(hist, [&](const MeshContactState& c) { return c.mesh == k; });
-          hist.insert(hist.end(), kept.begin(), kept.end());
         }
-        if (plain) add_j_sides(i, f, t);
+        if (group_of_[i] < 0) {  // a glued bed does not touch the walls it is glued to
+          if (nw > 0) add_plane_walls(i, f, t, worst, count);
+          if (nm > 0) add_mesh_contacts(i, f, t, worst, count);
+        }
         f_[i] = f;
         t_[i] = t;
       }
-      if (plain && closing_kick) probe = std::max(probe, flat_half_kicks<false>(kick, r0, r1, 0.0));
     });
-    if (plain) return;
     // Pass 2: the j sides, once every pair's slot is written.
     pass_barrier_.arrive_and_wait(team);
     j_side_chunks_.run(me, [&](std::size_t r0, std::size_t r1) {

@@ -315,6 +315,19 @@ private:
   void set_motion(Wall& w, const std::string& field, const Vec3& velocity, const Vec3& angular_velocity, const Vec3& pivot);
   // Overlap of particle i with wall k (−∞ if outside a disc wall's radius).
   double wall_overlap(std::size_t i, const PlaneWall& w) const;
+  // The contact of particle i with a kinematic wall (plane or mesh) whose surface moves at v_wall
+  // at the contact.
+  ContactInput wall_contact_input(std::size_t i, const Vec3& normal, double overlap, const Vec3& v_wall,
+                                  double jkr_length) const;
+  // Particle i's contacts with the plane walls, added to its force f [N] and torque t [N·m] (each
+  // wall's in turn), with their histories, slots and activity. Not inlined: the plain kernel's row
+  // loop calls it for every row, and inlined its general-law body left that loop short of registers.
+  [[gnu::noinline]] void add_plane_walls(std::size_t i, Vec3& f, Vec3& t, double& worst, std::size_t& count);
+  // Whether add_plane_walls would change anything for particle i: a wall within its reach, or a
+  // contact of the step before to end (an inactive wall's slot is zero and its history reset).
+  bool near_a_plane_wall(std::size_t i) const;
+  // The same for the meshes (each mesh's in turn; a contact per face, edge or vertex touched).
+  [[gnu::noinline]] void add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& worst, std::size_t& count);
   Vec3 pair_vector(std::size_t p) const;  // x_i − image of x_j
 
   InteractionTable table_;
