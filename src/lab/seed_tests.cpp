@@ -473,10 +473,15 @@ Responses RollingTest::evaluate(const core::ParameterSet& params, const std::vec
       steps += every;
       t.push_back(s.time());
       pos.push_back(s.body_position(0));
-      const bool on_plate = pos.back().x() > 0;
-      if (on_plate && s.body_velocity(0).norm() < config_.rest_speed) {
-        if (slow_since < 0) slow_since = s.time();
-        if (s.time() - slow_since >= config_.rest_hold) {
+      // At rest as measure_rolling_distance decides it afterwards: the speed between two samples
+      // below rest_speed for rest_hold, counted from the start of the first slow interval. (The
+      // body's velocity at the samples, used before, stopped a seed rocking on a glued bed that the
+      // measure then reported as not at rest: "stopped": "at rest" beside "came_to_rest": false.)
+      const std::size_t k = pos.size() - 1;
+      const bool on_plate = pos[k].x() > 0;
+      if (on_plate && (pos[k] - pos[k - 1]).norm() / (t[k] - t[k - 1]) < config_.rest_speed) {
+        if (slow_since < 0) slow_since = t[k - 1];
+        if (t[k] - slow_since >= config_.rest_hold) {
           stop = "at rest";
           break;
         }

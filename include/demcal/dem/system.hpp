@@ -320,8 +320,9 @@ private:
   ContactInput wall_contact_input(std::size_t i, const Vec3& normal, double overlap, const Vec3& v_wall,
                                   double jkr_length) const;
   // Particle i's contacts with the plane walls, added to its force f [N] and torque t [N·m] (each
-  // wall's in turn), with their histories, slots and activity. Not inlined: the plain kernel's row
-  // loop calls it for every row, and inlined its general-law body left that loop short of registers.
+  // wall's in turn), with their histories, slots and activity. Not inlined: inlined into the plain
+  // kernel's row loop, its general-law body left that loop short of registers (the row's sums went
+  // through the stack); the loop calls it only for rows near_a_plane_wall.
   [[gnu::noinline]] void add_plane_walls(std::size_t i, Vec3& f, Vec3& t, double& worst, std::size_t& count);
   // Whether add_plane_walls would change anything for particle i: a wall within its reach, or a
   // contact of the step before to end (an inactive wall's slot is zero and its history reset).
