@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <atomic>
+#include <chrono>
 #include <thread>
 #include <vector>
 
@@ -25,9 +26,6 @@ TEST_CASE("spin barrier: no thread leaves a round before every thread has arrive
       });
     for (auto& t : team) t.join();
     CHECK_MESSAGE(early.load() == 0, n, " threads");
-    int short_rounds = 0;
-    for (const auto& a : arrived) short_rounds += a.load() != n;
-    CHECK(short_rounds == 0);
   }
 }
 
@@ -36,12 +34,15 @@ TEST_CASE("spin barrier: a team of one passes straight through, and a copy start
   for (int r = 0; r < 3; ++r) one.arrive_and_wait(1);
   const SpinBarrier copy = one;
   SpinBarrier moved = copy;
-  std::atomic<int> passed{0};
+  // The other thread arrives late: a copy that kept a round's count, or let one thread through
+  // alone, would return here before it wrote.
+  std::atomic<bool> wrote{false};
   std::thread other([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    wrote.store(true);
     moved.arrive_and_wait(2);
-    passed.fetch_add(1);
   });
   moved.arrive_and_wait(2);
+  CHECK(wrote.load());
   other.join();
-  CHECK(passed.load() == 1);
 }

@@ -1441,8 +1441,6 @@ bool System::compute_forces(bool closing_kick, bool opening_kick) {
           std::memcpy(&pair_out_[c->copy], &pair_out_[c->pair], sizeof(PlainPairResult));
       });
       pass_barrier_.arrive_and_wait(team);
-    }
-    if (plain) {
       // The plain kernel's rows: a row sums its own pairs' lines, its walls and meshes, then its
       // j sides (the order the general law's two passes add them in). The general law's body is
       // not in this loop: inlined, it left the loop short of registers (its sums went through the
@@ -1465,12 +1463,14 @@ bool System::compute_forces(bool closing_kick, bool opening_kick) {
           Quad fq{}, tq{};
           for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p)
             add_pair_result<false>(pair_lines + 8 * std::size_t{p}, ri, fq, tq);
-          const bool walls = nw > 0 && near_a_plane_wall(i);
-          if (group_of_[i] < 0 && (walls || nm > 0)) {  // a glued bed does not touch the walls it is glued to
-            Vec3 f = vec3(fq), t = vec3(tq);
-            if (walls) add_plane_walls(i, f, t, worst, count);
-            if (nm > 0) add_mesh_contacts(i, f, t, worst, count);
-            fq = quad(f), tq = quad(t);
+          if (group_of_[i] < 0) {  // a glued bed does not touch the walls it is glued to
+            const bool walls = nw > 0 && near_a_plane_wall(i);
+            if (walls || nm > 0) {
+              Vec3 f = vec3(fq), t = vec3(tq);
+              if (walls) add_plane_walls(i, f, t, worst, count);
+              if (nm > 0) add_mesh_contacts(i, f, t, worst, count);
+              fq = quad(f), tq = quad(t);
+            }
           }
           for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q)
             add_pair_result<true>(pair_lines + 8 * std::size_t{tr_line_[q]}, ri, fq, tq);
