@@ -25,42 +25,9 @@ using nlohmann::json;
 namespace {
 
 constexpr double nan = std::numeric_limits<double>::quiet_NaN();
-
-FreeParameter free_parameter_from(const json& j, const std::string& field) {
-  core::check_keys(j, field, {"name", "low", "high", "start"});
-  FreeParameter f;
-  f.name = core::required_text(j, "name", field);
-  f.low = core::required_number(j, "low", field);
-  f.high = core::required_number(j, "high", field);
-  if (!(f.low < f.high)) throw InputError(field, fmt::format("low {} must be below high {}", f.low, f.high));
-  core::make_parameter(f.name, f.low, field + ".low");
-  core::make_parameter(f.name, f.high, field + ".high");
-  f.start = j.contains("start") ? core::required_number(j, "start", field) : 0.5 * (f.low + f.high);
-  core::require_in_range(field + ".start", f.start, f.low, f.high);
-  return f;
-}
-
-bool is_environment_condition(const std::string& name) {
-  for (const auto& k : core::quantity_kinds())
-    if (k.name == name) return true;
-  return false;
-}
-
-// The test's config with the condition set, or nullopt when the test has no such key.
-std::optional<json> config_with(const LoopConfig& config, const std::string& test, const std::string& name, double si) {
-  json cfg = config.test_configs.count(test) ? config.test_configs.at(test) : json::object();
-  cfg[name] = name.find("_deg") != std::string::npos ? si * 180 / std::numbers::pi : si;
-  try {
-    lab::make_virtual_test(test, cfg);
-  } catch (const InputError& e) {
-    const std::string f = e.field();
-    if (f.size() >= name.size() && f.compare(f.size() - name.size(), name.size(), name) == 0 &&
-        std::string(e.what()).find("unknown key") != std::string::npos)
-      return std::nullopt;
-    throw;
-  }
-  return cfg;
-}
+// A fit stops when a step lowers χ² by less than this: far below the χ² differences the loop's
+// decisions rest on (an effect is adopted for ΔAIC ≤ −10), while each further step costs a run per condition.
+constexpr double chi2_tolerance = 0.01;
 
 // ------------------------------------------------------------------------------------ the problem
 
@@ -73,6 +40,10 @@ struct Problem {
   std::vector<std::string> response_of;          // record → response name
   std::vector<std::string> tests;                // distinct tests in record order
   int evaluations = 0;
+  int runs_made = 0, runs_reused = 0;
+  // Every run made, by group and parameter values: a refit or a candidate that comes back to a
+  // point already run (the full fit's estimate, its Jacobian's steps) reuses the result.
+  std::map<std::string, lab::Responses> runs;
 
   Problem(const LoopConfig& c, const MeasurementData& d, const BatchRunner& r) : config(c), data(d), runner(r) {
     std::map<std::string, std::size_t> key_to_group;
@@ -103,16 +74,38 @@ struct Problem {
   std::vector<double> predict(const std::vector<FreeParameter>& free, const std::vector<double>& theta,
                               const std::vector<std::size_t>& groups) {
     const core::ParameterSet p = params_at(free, theta);
+    std::string point;
+    for (std::size_t j = 0; j < free.size(); ++j) point += fmt::format("{}={:.17g};", free[j].name, theta[j]);
     std::vector<RunRequest> reqs;
-    for (std::size_t g : groups) reqs.push_back(record_request(config, data.records[group_record[g]], p));
-    const auto out = runner(reqs);
+    std::vector<std::string> keys;
+    for (std::size_t g : groups) {
+      std::string key = fmt::format("{}|{}", g, point);
+      if (runs.count(key)) {
+        ++runs_reused;
+        continue;
+      }
+      reqs.push_back(record_request(config, data.records[group_record[g]], p));
+      keys.push_back(std::move(key));
+    }
+    if (!reqs.empty()) {
+      const auto out = runner(reqs);
+      for (std::size_t a = 0; a < keys.size(); ++a) runs.emplace(keys[a], lab::Responses{out[a].values, {}});
+      runs_made += static_cast<int>(reqs.size());
+    }
     ++evaluations;
     std::vector<double> y(data.records.size(), nan);
-    for (std::size_t i = 0; i < data.records.size(); ++i) {
-      const auto it = std::find(groups.begin(), groups.end(), group_of[i]);
-      if (it != groups.end()) y[i] = out[static_cast<std::size_t>(it - groups.begin())].value(response_of[i]);
-    }
+    for (std::size_t i = 0; i < data.records.size(); ++i)
+      if (std::find(groups.begin(), groups.end(), group_of[i]) != groups.end())
+        y[i] = runs.at(fmt::format("{}|{}", group_of[i], point)).value(response_of[i]);
     return y;
+  }
+
+  // "rebound at drop_height 0.05" (SI), for reports.
+  std::string describe(std::size_t g) const {
+    const auto& rec = data.records[group_record[g]];
+    std::vector<std::string> c;
+    for (const auto& [name, v] : rec.conditions) c.push_back(fmt::format("{} {:.4g}", name, v));
+    return c.empty() ? rec.test : fmt::format("{} at {}", rec.test, fmt::join(c, ", "));
   }
 
   std::vector<std::size_t> all_groups() const {
@@ -183,7 +176,7 @@ struct Problem {
         const Eigen::VectorXd rx = eval(x);
         const double cx = rx.squaredNorm();
         if (cx < chi2) {
-          improved = (chi2 - cx) > 1e-9 * chi2 && (x - u).norm() > 1e-6;
+          improved = (chi2 - cx) > chi2_tolerance && (x - u).norm() > 1e-6;
           u = x, r = rx, chi2 = cx;
           lambda = std::max(1e-7, lambda / 3);
           break;
@@ -288,6 +281,7 @@ ModelFit fit_model(Problem& pr, std::vector<FreeParameter> free, std::vector<std
     for (std::size_t i = 0; i < n; ++i)
       J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = -(yu[i] - yd[i]) / (up[j] - dn[j]) / pr.data.records[i].uncertainty;
   }
+  m.jacobian = J;
   m.standard_error.assign(k, nan);
   if (k > 0) {
     const Eigen::MatrixXd JtJ = J.transpose() * J;
@@ -303,17 +297,56 @@ ModelFit fit_model(Problem& pr, std::vector<FreeParameter> free, std::vector<std
 }
 
 // Leave one condition (group) out: refit on the rest from the full estimate, predict the group.
+// The refit takes Gauss–Newton steps with the full fit's Jacobian (its rows of the rest): dropping
+// one condition of several barely changes a smooth response's derivatives, so a refit costs a few
+// runs of the rest, not a fresh Jacobian per step. A step that does not lower the rest's χ² is
+// halved; a refit that never moves is recorded, since its held-out prediction is the in-sample one.
 void heldout(Problem& pr, ModelFit& m) {
-  const std::size_t groups = pr.group_record.size(), n = pr.data.records.size();
+  const std::size_t groups = pr.group_record.size(), n = pr.data.records.size(), k = m.free.size();
   m.heldout_predicted.assign(n, nan);
   m.heldout_residual.assign(n, nan);
   m.heldout_chi2 = 0;
+  m.heldout_unmoved.clear();
   if (groups < 2) return;
   for (std::size_t g = 0; g < groups; ++g) {
-    std::vector<std::size_t> rest;
+    std::vector<std::size_t> rest, rows;
     for (std::size_t h = 0; h < groups; ++h)
       if (h != g) rest.push_back(h);
-    const auto theta = pr.fit(m.free, m.estimate, rest, pr.config.heldout_evaluations);
+    for (std::size_t i = 0; i < n; ++i)
+      if (pr.group_of[i] != g) rows.push_back(i);
+    Eigen::MatrixXd J(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(k));
+    for (std::size_t a = 0; a < rows.size(); ++a) J.row(static_cast<Eigen::Index>(a)) = m.jacobian.row(static_cast<Eigen::Index>(rows[a]));
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(J);
+    auto rest_residuals = [&](const std::vector<double>& y) {
+      Eigen::VectorXd r(static_cast<Eigen::Index>(rows.size()));
+      for (std::size_t a = 0; a < rows.size(); ++a) r(static_cast<Eigen::Index>(a)) = (pr.data.records[rows[a]].value - y[rows[a]]) / pr.data.records[rows[a]].uncertainty;
+      return r;
+    };
+    std::vector<double> theta = m.estimate;
+    Eigen::VectorXd r = rest_residuals(m.predicted);
+    double chi2 = r.squaredNorm();
+    bool moved = false;
+    for (int evals = 0; k > 0 && evals < pr.config.heldout_evaluations;) {
+      const Eigen::VectorXd delta = -qr.solve(r);
+      bool accepted = false;
+      double gain = 0;
+      for (double scale = 1; scale > 0.1 && evals < pr.config.heldout_evaluations; scale /= 2) {
+        std::vector<double> trial = theta;
+        for (std::size_t j = 0; j < k; ++j)
+          trial[j] = std::clamp(theta[j] + scale * delta(static_cast<Eigen::Index>(j)), m.free[j].low, m.free[j].high);
+        if (trial == theta) break;
+        ++evals;
+        const Eigen::VectorXd rt = rest_residuals(pr.predict(m.free, trial, rest));
+        if (rt.squaredNorm() < chi2) {
+          gain = chi2 - rt.squaredNorm();
+          theta = trial, r = rt, chi2 = rt.squaredNorm();
+          accepted = moved = true;
+          break;
+        }
+      }
+      if (!accepted || gain < chi2_tolerance) break;
+    }
+    if (!moved && k > 0) m.heldout_unmoved.push_back(pr.describe(g));
     const auto y = pr.predict(m.free, theta, {g});
     for (std::size_t i = 0; i < n; ++i)
       if (pr.group_of[i] == g) {
@@ -363,7 +396,7 @@ ErrorMetrics metrics(const MeasurementData& d, const std::vector<double>& y, con
 json fit_json(const Problem& pr, const ModelFit& m) {
   json j{{"effects", m.effects}, {"chi2", m.chi2}, {"n", m.n}, {"k", m.k}, {"aic", m.aic}, {"bic", m.bic},
          {"chi2_p", std::isnan(m.chi2_p) ? json(nullptr) : json(m.chi2_p)}, {"heldout_chi2", m.heldout_chi2},
-         {"consistent_with_noise", m.consistent_with_noise}, {"parameters", json::array()}, {"records", json::array()},
+         {"consistent_with_noise", m.consistent_with_noise}, {"heldout_unmoved", m.heldout_unmoved}, {"parameters", json::array()}, {"records", json::array()},
          {"structure", json::array()}};
   for (std::size_t j2 = 0; j2 < m.free.size(); ++j2)
     j["parameters"].push_back({{"name", m.free[j2].name}, {"value", m.estimate[j2]},
@@ -412,124 +445,19 @@ core::ReportSection round_section(const LoopRound& round, std::size_t index) {
       ct.rows.push_back({c.effect, g4(c.fit.chi2), g4(c.delta_aic), g4(c.delta_bic), pval(c.lr_p), c.explains ? "yes" : "no",
                          c.heldout_ratio < 0 ? "-" : g4(c.heldout_ratio), c.verdict});
     s.tables.push_back(ct);
+    const auto passed = std::count_if(round.candidates.begin(), round.candidates.end(), [](const auto& c) { return !std::isnan(c.evidence_ratio); });
+    if (passed > 0)
+      s.notes.push_back(fmt::format("{} other candidate(s) passed every test. The rule adopts the lowest AIC of those that pass; an evidence "
+                                    "ratio exp(dAIC/2) below about 10 means the data barely prefer the adopted effect, and a measurement "
+                                    "that separates the two (another condition, another test) would decide it.", passed));
   }
+  for (const auto& u : m.heldout_unmoved)
+    s.notes.push_back(fmt::format("The leave-one-out refit without {} did not move from the full fit: its held-out prediction is the "
+                                  "in-sample one and tests nothing.", u));
   return s;
 }
 
 }  // namespace
-
-// ------------------------------------------------------------------------------------ config
-
-void read_run_settings(const json& j, std::string& profile, std::uint64_t& seed) {
-  if (j.contains("profile")) {
-    profile = core::required_text(j, "profile", "config");
-    lab::RunOptions o;
-    o.profile = profile;
-    o.validate();
-  }
-  if (j.contains("seed")) seed = core::get_as<std::uint64_t>(j["seed"], "seed");
-}
-
-std::vector<core::Parameter> parameters_from_object(const json& j, const std::string& field) {
-  if (!j.is_object()) throw InputError(field, "must be an object of name: value (SI)");
-  std::vector<core::Parameter> out;
-  for (const auto& [name, v] : j.items()) {
-    if (!v.is_number()) throw InputError(field + "." + name, "must be a number (SI)");
-    out.push_back(core::make_parameter(name, v.get<double>(), field + "." + name));
-  }
-  return out;
-}
-
-std::map<std::string, json> test_configs_from(const json& j, const std::string& field) {
-  if (!j.is_object()) throw InputError(field, "must be an object of test name: config");
-  std::map<std::string, json> out;
-  for (const auto& [name, cfg] : j.items()) {
-    lab::make_virtual_test(name, cfg);  // validates the name and the config
-    out[name] = cfg;
-  }
-  return out;
-}
-
-LoopConfig loop_config_from_json(const json& j) {
-  core::check_keys(j, "", {"schema", "name", "profile", "seed", "fixed", "tests", "calibrate", "candidates", "alpha",
-                           "structure_alpha", "min_aic_gain", "max_heldout_ratio", "max_effects", "max_evaluations", "heldout_evaluations", "jobs", "notes"});
-  if (core::required_text(j, "schema", "loop") != loop_schema) throw InputError("schema", fmt::format("must be \"{}\"", loop_schema));
-  LoopConfig c;
-  c.canonical_text = j.dump();
-  c.name = j.contains("name") ? core::required_text(j, "name", "loop") : "loop";
-  read_run_settings(j, c.profile, c.seed);
-  if (j.contains("fixed")) {
-    c.fixed = parameters_from_object(j["fixed"], "fixed");
-    for (auto& p : c.fixed) p.source = "fixed";
-  }
-  if (j.contains("tests")) c.test_configs = test_configs_from(j["tests"], "tests");
-  if (!j.contains("calibrate") || !j["calibrate"].is_array() || j["calibrate"].empty())
-    throw InputError("calibrate", "is required: a non-empty array of {name, low, high[, start]}");
-  for (std::size_t k = 0; k < j["calibrate"].size(); ++k)
-    c.calibrate.push_back(free_parameter_from(j["calibrate"][k], fmt::format("calibrate[{}]", k)));
-  if (j.contains("candidates")) {
-    if (!j["candidates"].is_array()) throw InputError("candidates", "must be an array of effect names");
-    for (std::size_t k = 0; k < j["candidates"].size(); ++k) {
-      const std::string f = fmt::format("candidates[{}]", k);
-      const std::string e = core::get_as<std::string>(j["candidates"][k], f);
-      lab::find_effect(e, f);
-      c.candidates.push_back(e);
-    }
-  } else {
-    for (const auto& e : lab::effect_library()) c.candidates.push_back(e.name);
-  }
-  auto num = [&](const char* key, double& target, double lo, double hi) {
-    if (!j.contains(key)) return;
-    target = core::required_number(j, key, "loop");
-    core::require_in_range(key, target, lo, hi);
-  };
-  auto integer = [&](const char* key, int& target, long long lo, long long hi) {
-    if (!j.contains(key)) return;
-    const long long v = core::get_as<long long>(j[key], key);
-    core::require_in_range(key, v, lo, hi);
-    target = static_cast<int>(v);
-  };
-  num("alpha", c.alpha, 1e-6, 0.5);
-  num("structure_alpha", c.structure_alpha, 1e-6, 0.5);
-  num("min_aic_gain", c.min_aic_gain, 0, 1e6);
-  num("max_heldout_ratio", c.max_heldout_ratio, 0.01, 1);
-  integer("max_effects", c.max_effects, 0, 10);
-  integer("max_evaluations", c.max_evaluations, 5, 100000);
-  integer("heldout_evaluations", c.heldout_evaluations, 3, 100000);
-  integer("jobs", c.jobs, 1, 256);
-  for (const auto& f : c.calibrate)
-    for (const auto& p : c.fixed)
-      if (p.name == f.name) throw InputError("fixed." + p.name, "is also in calibrate; a parameter is either fixed or calibrated");
-  return c;
-}
-
-LoopConfig read_loop_config(const std::string& path) {
-  return loop_config_from_json(core::read_json_file(path, "config"));
-}
-
-RunRequest record_request(const LoopConfig& config, const MeasurementRecord& record, const core::ParameterSet& params) {
-  RunRequest r;
-  r.test = record.test;
-  r.config = config.test_configs.count(record.test) ? config.test_configs.at(record.test) : json::object();
-  r.params = params;
-  for (const auto& [name, v] : record.conditions) {
-    if (is_environment_condition(name)) {
-      r.params.set(core::make_parameter(std::string(lab::environment_scope) + "." + name, v, "conditions." + name));
-    } else if (auto cfg = config_with(config, record.test, name, v)) {
-      r.config[name] = (*cfg)[name];
-    }
-  }
-  r.options.profile = config.profile;
-  r.options.seed = config.seed;
-  return r;
-}
-
-std::vector<std::string> unmodelled_conditions(const LoopConfig& config, const std::string& test, const std::vector<std::string>& names) {
-  std::vector<std::string> out;
-  for (const auto& n : names)
-    if (!is_environment_condition(n) && !config_with(config, test, n, 1.0)) out.push_back(n);
-  return out;
-}
 
 // ------------------------------------------------------------------------------------ the loop
 
@@ -593,11 +521,15 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
       auto effects = current.effects;
       effects.push_back(name);
       c.fit = fit_model(pr, free, effects, st);
-      // Also from the config's starting point of the declared parameters: the current estimate may
-      // sit where the missing mechanism pushed it (on a bound), and a local fit keeps the better one.
+      // Also from the config's starting point of the declared parameters when the current estimate
+      // sits on a bound, where the missing mechanism may have pushed it: a local fit keeps the better one.
       std::vector<double> from_config = st;
-      for (std::size_t j = 0; j < config.calibrate.size(); ++j) from_config[j] = config.calibrate[j].start;
-      if (from_config != st) {
+      bool on_bound = false;
+      for (std::size_t j = 0; j < config.calibrate.size(); ++j) {
+        from_config[j] = config.calibrate[j].start;
+        on_bound = on_bound || st[j] <= free[j].low || st[j] >= free[j].high;
+      }
+      if (on_bound && from_config != st) {
         ModelFit other = fit_model(pr, free, effects, from_config);
         if (other.chi2 < c.fit.chi2) c.fit = std::move(other);
       }
@@ -630,6 +562,12 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
     auto& chosen = round.candidates[static_cast<std::size_t>(best)];
     chosen.adopted = true;
     chosen.verdict = "ADOPTED (lowest AIC of those that pass)";
+    for (auto& c : round.candidates)
+      if (c.verdict == "passes") {
+        c.aic_behind_adopted = c.fit.aic - chosen.fit.aic;
+        c.evidence_ratio = std::exp(c.aic_behind_adopted / 2);
+        c.verdict = fmt::format("passes, not adopted: AIC {:.3g} above {} (evidence ratio {:.3g})", c.aic_behind_adopted, chosen.effect, c.evidence_ratio);
+      }
     current = chosen.fit;
     say(fmt::format("adopted effect {}", chosen.effect));
     result.rounds.push_back(round);
@@ -666,6 +604,9 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
                                     "structure no longer significant (Holm p >= {}), held-out chi2 at most {} of the current model's.",
                                     fmt::join(config.candidates, ", "), config.min_aic_gain, config.alpha, config.structure_alpha,
                                     config.max_heldout_ratio));
+  intro.notes.push_back("Of several candidates that pass, the one of lowest AIC is adopted; the others are listed with their AIC "
+                        "above it and the evidence ratio exp(dAIC/2). Held-out predictions refit without the condition by "
+                        "Gauss-Newton steps from the full fit, with the full fit's Jacobian.");
   rep.sections.push_back(intro);
   for (std::size_t k = 0; k < result.rounds.size(); ++k) rep.sections.push_back(round_section(result.rounds[k], k));
   const ErrorMetrics b_in = metrics(data, first.predicted, pr.response_of), a_in = metrics(data, current.predicted, pr.response_of);
@@ -702,7 +643,9 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
     for (const auto& c : r.candidates)
       rj["candidates"].push_back({{"effect", c.effect}, {"fit", fit_json(pr, c.fit)}, {"chi2", c.fit.chi2}, {"aic", c.fit.aic}, {"bic", c.fit.bic}, {"delta_aic", c.delta_aic},
                                   {"delta_bic", c.delta_bic}, {"lr_p", c.lr_p}, {"explains", c.explains},
-                                  {"heldout_ratio", c.heldout_ratio}, {"adopted", c.adopted}, {"verdict", c.verdict}});
+                                  {"heldout_ratio", c.heldout_ratio}, {"adopted", c.adopted}, {"verdict", c.verdict},
+                                  {"aic_behind_adopted", std::isnan(c.aic_behind_adopted) ? json(nullptr) : json(c.aic_behind_adopted)},
+                                  {"evidence_ratio", std::isnan(c.evidence_ratio) ? json(nullptr) : json(c.evidence_ratio)}});
     sm["rounds"].push_back(rj);
   }
   sm["before"] = fit_json(pr, first);
@@ -712,6 +655,8 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
                    {"after", {{"rmse", a_in.rmse}, {"max_relative", a_in.max_relative}, {"chi2_dof", current.chi2 / std::max(1, current.n - current.k)},
                               {"heldout_rmse", a_out.rmse}, {"heldout_max_relative", a_out.max_relative}, {"heldout_chi2_n", a_out.chi2_per_point}}}};
   sm["model_evaluations"] = pr.evaluations;
+  sm["runs_made"] = pr.runs_made;
+  sm["runs_reused"] = pr.runs_reused;
   sm["units"] = data.units;  // display units of the responses and conditions, for plots
   return result;
 }

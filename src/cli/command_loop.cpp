@@ -128,8 +128,9 @@ void add_loop_command(CLI::App& app) {
     core::write_parameter_set(r.parameters, (out / "parameters.json").string());
     std::ostringstream md;
     io::write_markdown(r.report, md);
-    write_text(out / "report.md", md.str() + fmt::format("\nWall time {:.1f} s, {} model evaluations, {} job(s).\n", wall,
-                                                         r.summary["model_evaluations"].get<int>(), ro.jobs));
+    write_text(out / "report.md", md.str() + fmt::format("\nWall time {:.1f} s, {} model evaluations: {} DEM runs made, {} reused; {} job(s).\n", wall,
+                                                         r.summary["model_evaluations"].get<int>(), r.summary["runs_made"].get<int>(),
+                                                         r.summary["runs_reused"].get<int>(), ro.jobs));
     write_text(out / "report.json", io::to_json(r.report).dump(2) + "\n");
     write_text(out / "summary.json", r.summary.dump(2) + "\n");
     write_tables(r.report, out);

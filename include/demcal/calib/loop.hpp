@@ -7,8 +7,10 @@
 // held-out χ². The best candidate is adopted only when it wins on both and removes the flagged
 // structure; the loop repeats until the residuals are consistent with noise or no candidate helps.
 #pragma once
+#include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -45,8 +47,8 @@ struct LoopConfig {
   double min_aic_gain = 10;             // an adopted effect lowers AIC by at least this
   double max_heldout_ratio = 0.8;       // ... and its held-out χ² is at most this share of the current
   int max_effects = 3;
-  int max_evaluations = 80;             // model runs per fit (NLopt BOBYQA / COBYLA)
-  int heldout_evaluations = 15;         // per leave-one-condition-out refit (warm-started: a few LM steps)
+  int max_evaluations = 80;             // model evaluations (a run per condition) per fit, Levenberg–Marquardt
+  int heldout_evaluations = 15;         // per leave-one-condition-out refit (Gauss–Newton steps from the full fit)
   int jobs = 1;
   std::string canonical_text;
 };
@@ -76,6 +78,10 @@ struct ModelFit {
   std::vector<double> predicted;       // per record, SI
   std::vector<double> residual;        // standardized, per record
   std::vector<double> heldout_predicted, heldout_residual;  // leave-one-condition-out; empty if not computed
+  // Conditions whose leave-one-out refit could not lower the rest's χ² from the full estimate: their
+  // held-out prediction is the in-sample one, not a test on unseen data.
+  std::vector<std::string> heldout_unmoved;
+  Eigen::MatrixXd jacobian;            // ∂r_i/∂θ_j of the standardized residuals at the estimate, per record
   double chi2 = 0, aic = 0, bic = 0, chi2_p = 1, heldout_chi2 = 0;
   int n = 0, k = 0;
   double lof_f = 0, lof_p = -1;        // lack of fit against replicates; p < 0: not available
@@ -88,6 +94,10 @@ struct CandidateScore {
   std::string effect;
   ModelFit fit;
   double delta_aic = 0, delta_bic = 0, lr_p = 1, heldout_ratio = -1;  // ratio < 0: not computed
+  // For a candidate that passed every test but was not adopted: its AIC above the adopted one's and
+  // the evidence ratio exp(ΔAIC/2) in favour of the adopted (Burnham & Anderson); NaN otherwise.
+  double aic_behind_adopted = std::numeric_limits<double>::quiet_NaN();
+  double evidence_ratio = std::numeric_limits<double>::quiet_NaN();
   bool explains = false, adopted = false;
   std::string verdict;
 };
