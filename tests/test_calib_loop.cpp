@@ -4,6 +4,7 @@
 // dropped on the powder plate; a seed on the tilting plate), so these tests take tens of seconds.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -66,7 +67,7 @@ void report(const std::string& name, const calib::LoopResult& r) {
 
 // The undeclared effect is found: structure flagged before, the right effect adopted, χ²/dof near 1
 // after (in-sample and held-out), at least 3× smaller than before.
-void check_found(const calib::LoopResult& r, const std::string& effect) {
+void check_found(const calib::LoopResult& r, const std::string& effect, bool every_heldout_moves = true) {
   const auto& before = r.rounds.front().model;
   CHECK_FALSE(before.consistent_with_noise);
   CHECK(std::any_of(before.structure.begin(), before.structure.end(), [](const auto& s) { return s.significant; }));
@@ -78,6 +79,11 @@ void check_found(const calib::LoopResult& r, const std::string& effect) {
   CHECK(heldout_chi2_n(r.final_model) < 2.0);
   CHECK(chi2_dof(before) > 3 * chi2_dof(r.final_model));
   CHECK(heldout_chi2_n(before) > 3 * heldout_chi2_n(r.final_model));
+  // Really held out: every leave-one-out refit moved from the full fit.
+  if (every_heldout_moves) {
+    CHECK(before.heldout_unmoved.empty());
+    CHECK(r.final_model.heldout_unmoved.empty());
+  }
 }
 
 }  // namespace
@@ -100,6 +106,29 @@ TEST_CASE("closing the loop: undeclared speed-dependent restitution is found, an
   const auto r = calib::run_loop(rebound_config(), data, plain());
   report("e(v)", r);
   check_found(r, "velocity_dependent_restitution");
+  // Drag also passes every adoption test on these data: it is reported with its AIC margin and
+  // evidence ratio, and the summary carries both.
+  int runner_up = 0;
+  for (const auto& c : r.rounds.front().candidates)
+    if (!c.adopted && c.verdict.rfind("passes", 0) == 0) {
+      ++runner_up;
+      CHECK(c.aic_behind_adopted > 0);
+      CHECK(c.evidence_ratio == doctest::Approx(std::exp(c.aic_behind_adopted / 2)));
+    }
+  CHECK(runner_up >= 1);
+  CHECK(r.summary["rounds"][0]["candidates"].size() == r.rounds.front().candidates.size());
+}
+
+TEST_CASE("closing the loop: two undeclared effects at once are both found, in either order") {
+  const auto data = rebound_data({{"air.drag_factor", 1.6}, {"seed-powder.restitution_velocity_exponent", 0.12}}, 14);
+  const auto r = calib::run_loop(rebound_config(), data, plain());
+  report("drag and e(v)", r);
+  std::vector<std::string> found = r.final_model.effects;
+  std::sort(found.begin(), found.end());
+  CHECK(found == std::vector<std::string>{"air_drag", "velocity_dependent_restitution"});
+  CHECK(r.ended_because == "residuals consistent with noise");
+  CHECK(chi2_dof(r.final_model) < 2.5);
+  CHECK(r.final_model.heldout_unmoved.empty());
 }
 
 TEST_CASE("closing the loop: data of the declared model get no effect, over several noise seeds") {
@@ -137,7 +166,13 @@ TEST_CASE("closing the loop: moisture cohesion raises the sliding angle with wat
   const calib::BatchRunner parallel = [&](const std::vector<calib::RunRequest>& r) { return calib::run_all(r, store, eo); };
   const auto r = calib::run_loop(config, data, parallel);
   report("moisture", r);
-  check_found(r, "moisture_cohesion");
+  check_found(r, "moisture_cohesion", false);
+  // The declared fit ends on the upper bound of static friction (the seed no longer slides before
+  // it tips), where no leave-one-out refit can move: each is reported, not passed off as held out.
+  const auto& before = r.rounds.front().model;
+  CHECK(before.estimate[0] == doctest::Approx(config.calibrate[0].high));
+  CHECK(before.heldout_unmoved.size() == 4);
+  CHECK(r.summary["before"]["heldout_unmoved"].size() == 4);
   std::filesystem::remove_all(store_dir);
 }
 

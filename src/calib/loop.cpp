@@ -25,9 +25,12 @@ using nlohmann::json;
 namespace {
 
 constexpr double nan = std::numeric_limits<double>::quiet_NaN();
-// A fit stops when a step lowers χ² by less than this: far below the χ² differences the loop's
-// decisions rest on (an effect is adopted for ΔAIC ≤ −10), while each further step costs a run per condition.
-constexpr double chi2_tolerance = 0.01;
+// A fit stops when a step lowers χ² by less than this, or after this many rejected steps in a row:
+// far below the χ² differences the loop's decisions rest on (a parameter's 1σ is Δχ² = 1, an effect is
+// adopted for ΔAIC ≤ −10), while each further step costs a run per condition, and a seed clump's
+// response is rough at the scale of Δχ² ~ 0.1 (where its landings change contact order).
+constexpr double chi2_tolerance = 0.1;
+constexpr int max_rejected_steps = 6;  // λ grows 4× per rejection, to 4096× in all
 
 // ------------------------------------------------------------------------------------ the problem
 
@@ -134,8 +137,9 @@ struct Problem {
   // problem is a sum of squares of smooth responses, which Gauss–Newton solves in a few iterations
   // where a derivative-free method spends its budget crawling along the valley between correlated
   // parameters (restitution and an effect that also removes energy). Returns θ (SI).
+  // The last Jacobian of the standardized residuals (∂r/∂θ, SI) goes to *jacobian when given.
   std::vector<double> fit(const std::vector<FreeParameter>& free, const std::vector<double>& start,
-                          const std::vector<std::size_t>& groups, int max_evals) {
+                          const std::vector<std::size_t>& groups, int max_evals, Eigen::MatrixXd* jacobian = nullptr) {
     const std::size_t k = free.size();
     if (k == 0) return {};
     auto theta_of = [&](const Eigen::VectorXd& u) {
@@ -165,14 +169,20 @@ struct Problem {
         x(jj) += step;
         J.col(jj) = (eval(x) - r) / step;
       }
+      if (jacobian) {
+        *jacobian = J;
+        for (std::size_t j = 0; j < k; ++j) jacobian->col(static_cast<Eigen::Index>(j)) /= free[j].high - free[j].low;
+      }
       const Eigen::MatrixXd A = J.transpose() * J;
       const Eigen::VectorXd g = J.transpose() * r;
       bool improved = false;
-      while (evals < max_evals && lambda < 1e10) {
+      for (int rejected = 0; rejected < max_rejected_steps && evals < max_evals; ++rejected) {
         Eigen::MatrixXd M = A;
         M.diagonal() += lambda * (A.diagonal().array() + 1e-12).matrix();
         const Eigen::VectorXd x = (u - M.ldlt().solve(g)).cwiseMax(0.0).cwiseMin(1.0);
-        if ((x - u).norm() < 1e-7) break;
+        // Converged when the linear model promises less than the tolerance: a smaller step would
+        // promise even less, and each costs a run per condition.
+        if ((x - u).norm() < 1e-7 || chi2 - (r + J * (x - u)).squaredNorm() < chi2_tolerance) break;
         const Eigen::VectorXd rx = eval(x);
         const double cx = rx.squaredNorm();
         if (cx < chi2) {
@@ -268,18 +278,24 @@ ModelFit fit_model(Problem& pr, std::vector<FreeParameter> free, std::vector<std
   m.effects = std::move(effects);
   const int before = pr.evaluations;
   const auto all = pr.all_groups();
-  m.estimate = pr.fit(m.free, start, all, pr.config.max_evaluations);
+  // The fit's last Jacobian (forward differences of 2 % of each range, at the estimate or one
+  // sub-tolerance step from it) gives the standard errors; central differences only when the fit
+  // made none (its budget ended first).
+  Eigen::MatrixXd J;
+  m.estimate = pr.fit(m.free, start, all, pr.config.max_evaluations, &J);
   m.predicted = pr.predict(m.free, m.estimate, all);
   const std::size_t k = m.free.size(), n = pr.data.records.size();
-  Eigen::MatrixXd J(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(k));
-  for (std::size_t j = 0; j < k; ++j) {
-    const double h = 0.02 * (m.free[j].high - m.free[j].low);
-    std::vector<double> up = m.estimate, dn = m.estimate;
-    up[j] = std::min(m.free[j].high, up[j] + h);
-    dn[j] = std::max(m.free[j].low, dn[j] - h);
-    const auto yu = pr.predict(m.free, up, all), yd = pr.predict(m.free, dn, all);
-    for (std::size_t i = 0; i < n; ++i)
-      J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = -(yu[i] - yd[i]) / (up[j] - dn[j]) / pr.data.records[i].uncertainty;
+  if (J.rows() != static_cast<Eigen::Index>(n) || J.cols() != static_cast<Eigen::Index>(k)) {
+    J.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(k));
+    for (std::size_t j = 0; j < k; ++j) {
+      const double h = 0.02 * (m.free[j].high - m.free[j].low);
+      std::vector<double> up = m.estimate, dn = m.estimate;
+      up[j] = std::min(m.free[j].high, up[j] + h);
+      dn[j] = std::max(m.free[j].low, dn[j] - h);
+      const auto yu = pr.predict(m.free, up, all), yd = pr.predict(m.free, dn, all);
+      for (std::size_t i = 0; i < n; ++i)
+        J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = -(yu[i] - yd[i]) / (up[j] - dn[j]) / pr.data.records[i].uncertainty;
+    }
   }
   m.jacobian = J;
   m.standard_error.assign(k, nan);
@@ -299,8 +315,10 @@ ModelFit fit_model(Problem& pr, std::vector<FreeParameter> free, std::vector<std
 // Leave one condition (group) out: refit on the rest from the full estimate, predict the group.
 // The refit takes Gauss–Newton steps with the full fit's Jacobian (its rows of the rest): dropping
 // one condition of several barely changes a smooth response's derivatives, so a refit costs a few
-// runs of the rest, not a fresh Jacobian per step. A step that does not lower the rest's χ² is
-// halved; a refit that never moves is recorded, since its held-out prediction is the in-sample one.
+// runs of the rest, not a fresh Jacobian per step. The first step from an interior optimum uses its
+// zero gradient, J_restᵀ r_rest = −J_gᵀ r_g, so that it rests on the group's own term rather than on a
+// cancellation an approximate Jacobian gets wrong. A step that promises more than the tolerance is
+// checked by a run of the rest.
 void heldout(Problem& pr, ModelFit& m) {
   const std::size_t groups = pr.group_record.size(), n = pr.data.records.size(), k = m.free.size();
   m.heldout_predicted.assign(n, nan);
@@ -308,6 +326,8 @@ void heldout(Problem& pr, ModelFit& m) {
   m.heldout_chi2 = 0;
   m.heldout_unmoved.clear();
   if (groups < 2) return;
+  bool interior = true;
+  for (std::size_t j = 0; j < k; ++j) interior = interior && m.estimate[j] > m.free[j].low && m.estimate[j] < m.free[j].high;
   for (std::size_t g = 0; g < groups; ++g) {
     std::vector<std::size_t> rest, rows;
     for (std::size_t h = 0; h < groups; ++h)
@@ -322,31 +342,43 @@ void heldout(Problem& pr, ModelFit& m) {
       for (std::size_t a = 0; a < rows.size(); ++a) r(static_cast<Eigen::Index>(a)) = (pr.data.records[rows[a]].value - y[rows[a]]) / pr.data.records[rows[a]].uncertainty;
       return r;
     };
+    Eigen::VectorXd own_gradient = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(k));
+    for (std::size_t i = 0; i < n; ++i)
+      if (pr.group_of[i] == g) own_gradient += m.jacobian.row(static_cast<Eigen::Index>(i)).transpose() * m.residual[i];
     std::vector<double> theta = m.estimate;
     Eigen::VectorXd r = rest_residuals(m.predicted);
     double chi2 = r.squaredNorm();
-    bool moved = false;
-    for (int evals = 0; k > 0 && evals < pr.config.heldout_evaluations;) {
-      const Eigen::VectorXd delta = -qr.solve(r);
-      bool accepted = false;
-      double gain = 0;
-      for (double scale = 1; scale > 0.1 && evals < pr.config.heldout_evaluations; scale /= 2) {
-        std::vector<double> trial = theta;
-        for (std::size_t j = 0; j < k; ++j)
-          trial[j] = std::clamp(theta[j] + scale * delta(static_cast<Eigen::Index>(j)), m.free[j].low, m.free[j].high);
-        if (trial == theta) break;
-        ++evals;
-        const Eigen::VectorXd rt = rest_residuals(pr.predict(m.free, trial, rest));
-        if (rt.squaredNorm() < chi2) {
-          gain = chi2 - rt.squaredNorm();
-          theta = trial, r = rt, chi2 = rt.squaredNorm();
-          accepted = moved = true;
-          break;
-        }
+    for (int evals = 0, step_count = 0; k > 0 && evals < pr.config.heldout_evaluations; ++step_count) {
+      // Damped a little (Levenberg's λ = 1 % of each diagonal): a direction the rest barely determines
+      // (parameters correlated over fewer conditions) must not send the refit far off on a tiny gradient.
+      Eigen::MatrixXd A = J.transpose() * J;
+      A.diagonal() *= 1.01;
+      const Eigen::VectorXd gradient = step_count == 0 && interior ? Eigen::VectorXd(-own_gradient) : Eigen::VectorXd(J.transpose() * r);
+      const Eigen::VectorXd delta = -A.ldlt().solve(gradient);
+      std::vector<double> trial = theta;
+      Eigen::VectorXd step(static_cast<Eigen::Index>(k));
+      for (std::size_t j = 0; j < k; ++j) {
+        trial[j] = std::clamp(theta[j] + delta(static_cast<Eigen::Index>(j)), m.free[j].low, m.free[j].high);
+        step(static_cast<Eigen::Index>(j)) = trial[j] - theta[j];
       }
-      if (!accepted || gain < chi2_tolerance) break;
+      if (trial == theta) break;
+      const double promised = chi2 - (r + J * step).squaredNorm();
+      if (promised < chi2_tolerance) {
+        theta = trial;
+        break;
+      }
+      ++evals;
+      const Eigen::VectorXd rt = rest_residuals(pr.predict(m.free, trial, rest));
+      if (rt.squaredNorm() >= chi2) {
+        // Within the response's roughness (2 % of χ²) the linear model is still the best estimate;
+        // beyond it, the Jacobian misled and the rest is refitted by Levenberg–Marquardt.
+        theta = rt.squaredNorm() - chi2 < 0.02 * chi2 ? trial : pr.fit(m.free, theta, rest, pr.config.heldout_evaluations);
+        break;
+      }
+      theta = trial, r = rt, chi2 = rt.squaredNorm();
     }
-    if (!moved && k > 0) m.heldout_unmoved.push_back(pr.describe(g));
+    // The rest would move (its gradient is not zero) but the refit could not (a bound, or a rough response).
+    if (k > 0 && theta == m.estimate && own_gradient.norm() > 0) m.heldout_unmoved.push_back(pr.describe(g));
     const auto y = pr.predict(m.free, theta, {g});
     for (std::size_t i = 0; i < n; ++i)
       if (pr.group_of[i] == g) {
@@ -452,8 +484,8 @@ core::ReportSection round_section(const LoopRound& round, std::size_t index) {
                                     "that separates the two (another condition, another test) would decide it.", passed));
   }
   for (const auto& u : m.heldout_unmoved)
-    s.notes.push_back(fmt::format("The leave-one-out refit without {} did not move from the full fit: its held-out prediction is the "
-                                  "in-sample one and tests nothing.", u));
+    s.notes.push_back(fmt::format("The leave-one-out refit without {} could not move from the full fit although the other conditions "
+                                  "pull it (a bound holds it, or no step lowered their chi2): its held-out prediction is the in-sample one and tests nothing.", u));
   return s;
 }
 
@@ -512,7 +544,7 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
         for (const auto& f : free) clash = clash || f.name == p.name || lab::swapped_pair_name(f.name) == p.name;
         for (const auto& f : config.fixed) clash = clash || f.name == p.name || lab::swapped_pair_name(f.name) == p.name;
         free.push_back({p.name, p.low, p.high, p.start, eff.name});
-        st.push_back(p.start);
+        st.push_back(p.absent.value_or(p.start));  // the declared fit plus the effect at zero, where it has one
       }
       if (clash) continue;  // the declared model already has this mechanism's parameter
       say(fmt::format("trying effect {}", name));
@@ -521,6 +553,18 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
       auto effects = current.effects;
       effects.push_back(name);
       c.fit = fit_model(pr, free, effects, st);
+      // A response with a threshold (a sliding angle barely moved by a weak cohesion) has no slope at
+      // the effect's zero: a fit that never left it is repeated from the library's weak start.
+      bool stuck = true;
+      for (std::size_t j = current.free.size(); j < free.size(); ++j) stuck = stuck && c.fit.estimate[j] == st[j];
+      if (stuck) {
+        std::vector<double> weak = st;
+        for (std::size_t j = current.free.size(); j < free.size(); ++j) weak[j] = free[j].start;
+        if (weak != st) {
+          ModelFit other = fit_model(pr, free, effects, weak);
+          if (other.chi2 < c.fit.chi2) c.fit = std::move(other);
+        }
+      }
       // Also from the config's starting point of the declared parameters when the current estimate
       // sits on a bound, where the missing mechanism may have pushed it: a local fit keeps the better one.
       std::vector<double> from_config = st;

@@ -20,13 +20,13 @@ const std::vector<Effect>& effect_library() {
       {"air_drag", "drag of still air on free-flying seeds and particles (paper Eq. 13-15), C_D times a shape factor",
        {{"air.drag_factor", 0.5, 4.0, 1.0}}},
       {"seed_powder_adhesion", "JKR cohesion between seed and powder (surface energy on a pair that had none)",
-       {{"seed-powder.surface_energy", 0.0, 0.02, 0.002}}},
+       {{"seed-powder.surface_energy", 0.0, 0.02, 0.002, 0.0}}},
       {"velocity_dependent_restitution", "seed-powder restitution falling with impact speed, e(v) = e (v / 1 m/s)^-k",
-       {{"seed-powder.restitution_velocity_exponent", 0.0, 0.6, 0.05}}},
+       {{"seed-powder.restitution_velocity_exponent", 0.0, 0.6, 0.05, 0.0}}},
       {"rolling_type_c", "seed-powder rolling resistance as the elastic-plastic spring-dashpot (type C) instead of constant torque",
        {{"seed-powder.rolling_damping_ratio", 0.0, 1.0, 0.3}}},
       {"moisture_cohesion", "surface energy rising with water content on every pair with powder, gamma(w) = gamma + slope w",
-       {{"powder.surface_energy_per_water_content", 0.0, 0.05, 0.002}}},
+       {{"powder.surface_energy_per_water_content", 0.0, 0.05, 0.002, 0.0}}},
   };
   return library;
 }

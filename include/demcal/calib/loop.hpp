@@ -78,8 +78,8 @@ struct ModelFit {
   std::vector<double> predicted;       // per record, SI
   std::vector<double> residual;        // standardized, per record
   std::vector<double> heldout_predicted, heldout_residual;  // leave-one-condition-out; empty if not computed
-  // Conditions whose leave-one-out refit could not lower the rest's χ² from the full estimate: their
-  // held-out prediction is the in-sample one, not a test on unseen data.
+  // Conditions whose leave-one-out refit could not move although the rest's gradient asks it to (a
+  // bound, or no step lowered the rest's χ²): their held-out prediction is the in-sample one.
   std::vector<std::string> heldout_unmoved;
   Eigen::MatrixXd jacobian;            // ∂r_i/∂θ_j of the standardized residuals at the estimate, per record
   double chi2 = 0, aic = 0, bic = 0, chi2_p = 1, heldout_chi2 = 0;

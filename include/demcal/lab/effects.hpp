@@ -9,6 +9,7 @@
 //   moisture_cohesion               γ(w) = γ + (dγ/dw)·w on every pair with powder [J/m²],
 //                                   w = environment.water_content [kg/kg]
 #pragma once
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -22,6 +23,9 @@ struct EffectParameter {
   std::string name;        // parameter-set name, e.g. "air.drag_factor"
   double low, high;        // range a calibration searches, SI
   double start;            // where a calibration starts looking: a plausible, weak value
+  // The value at which the effect vanishes and the declared model's physics is left, when the range
+  // holds one (a surface energy of 0); a candidate's fit starts there, so it can only lower χ².
+  std::optional<double> absent = std::nullopt;
 };
 
 struct Effect {
