@@ -41,11 +41,7 @@ using core::required_text;
 template <class T>
 T get(const json& j, const std::string& key, const std::string& field, T fallback) {
   if (!j.contains(key)) return fallback;
-  try {
-    return j.at(key).get<T>();
-  } catch (const json::exception&) {
-    throw InputError(field + "." + key, "has the wrong type");
-  }
+  return core::get_as<T>(j.at(key), field + "." + key);
 }
 
 // Display units a measurement may be written in, and their SI factor.

@@ -69,6 +69,8 @@ void read_number_fields(const nlohmann::json& j, const std::string& what, const 
     }
     if (!value.is_number()) throw InputError(fmt::format("{}.{}", what, key), "must be a number");
     const double v = value.get<double>();
+    if (f->whole && !value.is_number_integer())
+      throw InputError(fmt::format("{}.{}", what, key), fmt::format("must be a whole number, not {}", value.dump()));
     require_in_range(fmt::format("{}.{}", what, key), v, f->lo, f->hi);
     *f->target = v * f->scale;
   }

@@ -553,8 +553,8 @@ void from_json(const json& j, ReboundConfig& c) {
     numbers.erase("body");
   }
   core::read_number_fields(numbers, "rebound", {{"drop_height", &c.drop_height, 1e-3, 2.0, 1},
-                             {"orientations_quick", &quick, 1, 1000, 1},
-                             {"orientations_paper", &paper, 1, 1000, 1},
+                             {"orientations_quick", &quick, 1, 1000, 1, true},
+                             {"orientations_paper", &paper, 1, 1000, 1, true},
                              {"sample_interval", &c.sample_interval, 1e-6, 1e-2, 1},
                              {"impact_steps", &c.impact_steps, 5, 1000, 1}});
   c.orientations_quick = static_cast<int>(quick);
@@ -574,10 +574,10 @@ void from_json(const json& j, InclineConfig& c) {
 
 void from_json(const json& j, RollingConfig& c) {
   double quick = c.releases_quick, paper = c.releases_paper;
-  core::read_number_fields(take_plate_keys(j, "rolling", c.plate), "rolling", {{"releases_quick", &quick, 1, 1000, 1},
+  core::read_number_fields(take_plate_keys(j, "rolling", c.plate), "rolling", {{"releases_quick", &quick, 1, 1000, 1, true},
                              {"bed_length", &c.bed_length, 1e-3, 1.0, 1},
                              {"bed_half_width", &c.bed_half_width, 1e-3, 0.5, 1},
-                             {"releases_paper", &paper, 1, 1000, 1},
+                             {"releases_paper", &paper, 1, 1000, 1, true},
                              {"yaw_spread_deg", &c.yaw_spread, 0, 45, degree},
                              {"incline_angle_deg", &c.incline_angle, 5, 85, degree},
                              {"release_height", &c.release_height, 2e-3, 1.0, 1},

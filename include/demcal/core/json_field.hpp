@@ -1,19 +1,36 @@
 // Typed reading of one JSON value of a config, with the config path of the value in the error.
 #pragma once
+#include <cstdint>
 #include <fmt/format.h>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "demcal/core/error.hpp"
 
 namespace demcal::core {
 
-// j as T; a value of the wrong type is an InputError naming `field` and the type found.
+// j as T; a value of the wrong type is an InputError naming `field` and the type found. An integer
+// target takes only a whole JSON number within its range (2.5 is not truncated, −1 does not wrap to
+// an unsigned 2⁶⁴ − 1), and a bool only true or false.
 template <class T>
 T get_as(const nlohmann::json& j, const std::string& field) {
+  if constexpr (std::is_same_v<T, bool>) {
+    if (!j.is_boolean()) throw InputError(field, fmt::format("must be true or false, not {}", j.dump()));
+  } else if constexpr (std::is_integral_v<T>) {
+    if (!j.is_number_integer()) throw InputError(field, fmt::format("must be a whole number, not {}", j.dump()));
+    const bool fits = j.is_number_unsigned()
+                          ? j.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max())
+                          : j.get<std::int64_t>() >= static_cast<std::int64_t>(std::numeric_limits<T>::min()) &&
+                                (std::is_unsigned_v<T> || j.get<std::int64_t>() <= static_cast<std::int64_t>(std::numeric_limits<T>::max()));
+    if (!fits)
+      throw InputError(field, fmt::format("value {} is outside the allowed range [{}, {}]", j.dump(), std::numeric_limits<T>::min(),
+                                          std::numeric_limits<T>::max()));
+  }
   try {
     return j.get<T>();
   } catch (const nlohmann::json::exception&) {
@@ -35,6 +52,7 @@ struct NumberField {
   const char* key;
   double* target;
   double lo, hi, scale;
+  bool whole = false;  // a count: only a whole number is accepted, never truncated
 };
 void read_number_fields(const nlohmann::json& j, const std::string& what, const std::vector<NumberField>& fields);
 
