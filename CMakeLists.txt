@@ -98,6 +98,18 @@ endif()
 include(doctest)
 doctest_discover_tests(demcal_tests)
 
+# The JSON Schemas of the input formats (docs/schemas/) against every bundled example, and broken
+# copies of the examples against the schemas. scripts/setup.sh installs Debian's python3-jsonschema,
+# which only /usr/bin/python3 sees, so that interpreter is preferred to another python3 on PATH.
+find_program(DEMCAL_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(DEMCAL_PYTHON3 NAMES python3)
+if(DEMCAL_PYTHON3)
+  add_test(NAME "json schemas: every bundled example validates, and broken ones are refused"
+           COMMAND ${DEMCAL_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/schemas/check_schemas.py ${PROJECT_SOURCE_DIR})
+else()
+  message(WARNING "python3 not found: the JSON schema test (tests/schemas/check_schemas.py) is not registered")
+endif()
+
 file(GLOB bench_sources CONFIGURE_DEPENDS bench/*.cpp)
 if(bench_sources)
   add_executable(demcal_bench ${bench_sources})
