@@ -342,3 +342,30 @@ TEST_CASE("a multi-factor surface inversion reports each factor's range over the
   CHECK(s["coefficients"].size() == 10);
   CHECK(s["measured"].get<double>() == doctest::Approx(41.69));
 }
+
+TEST_CASE("verification: the runs' mean with its 95 % t interval, and its agreement with the measurement's spread") {
+  const auto config = calib::read_campaign(std::string(DEMCAL_SOURCE_DIR) + "/data/campaigns/identity.json");
+  const auto result = calib::run_campaign(config, [&](const std::vector<calib::RunRequest>& r) {
+    return calib::run_plainly(r, calib::campaign_test_factory(config));
+  });
+  const json& v = result.summary["verification"];
+  const std::vector<double> y = v["y"];
+  REQUIRE(y.size() >= 2);
+  // Independently: mean, sd, t interval, z against the stated spread.
+  double mean = 0, ss = 0;
+  for (double x : y) mean += x / static_cast<double>(y.size());
+  for (double x : y) ss += (x - mean) * (x - mean);
+  const double n = static_cast<double>(y.size()), se = std::sqrt(ss / (n - 1) / n);
+  const double t975 = std::map<std::size_t, double>{{3, 4.302653}, {4, 3.182446}, {5, 2.776445}, {6, 2.570582}}.at(y.size());
+  CHECK(v["mean"].get<double>() == doctest::Approx(mean));
+  CHECK(v["ci95"][0].get<double>() == doctest::Approx(mean - t975 * se).epsilon(1e-5));
+  CHECK(v["ci95"][1].get<double>() == doctest::Approx(mean + t975 * se).epsilon(1e-5));
+  const double spread = v["measured_spread"];
+  const double z = (mean - v["measured"].get<double>()) / std::sqrt(se * se + spread * spread);
+  CHECK(v["z"].get<double>() == doctest::Approx(z));
+  CHECK(v["consistent"].get<bool>() == (std::abs(z) < 1.96));
+  bool noted = false;
+  for (const auto& s : result.report.sections)
+    for (const auto& note : s.notes) noted = noted || note.find("95 % interval") != std::string::npos;
+  CHECK(noted);
+}

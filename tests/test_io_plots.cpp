@@ -1,7 +1,9 @@
 #include <doctest/doctest.h>
 
 #include <filesystem>
+#include <fmt/format.h>
 #include <fstream>
+#include <iterator>
 
 #include "demcal/calib/campaign.hpp"
 #include "demcal/io/campaign_figures.hpp"
@@ -48,4 +50,36 @@ TEST_CASE("campaign figures: response surfaces, residuals and links from the sum
   CHECK(std::filesystem::exists(out + "/joint_identity/joint_y2_x1x3.png"));
   CHECK(std::filesystem::exists(out + "/joint_identity/joint_x2x3.svg"));
   CHECK(std::filesystem::exists(out + "/identity/surface_normal_probability.png"));
+}
+
+TEST_CASE("Pareto chart: bars sorted by size with the largest on top, signs and significance in the labels, limits as lines") {
+  const auto b = demcal::io::pareto_chart("t", "repose angle (deg)", {"A", "B", "C"}, {-3.0, 1.0, 2.0}, {true, false, false},
+                                          {{"Lenth ME", 2.5}});
+  // BarPlot draws the first bar at the bottom: ascending |effect| puts the largest on top.
+  CHECK(b.labels == std::vector<std::string>{"B (+)", "C (+)", "A (-) *"});
+  CHECK(b.values == std::vector<double>{1.0, 2.0, -3.0});
+  CHECK(b.xlabel == "|effect| on repose angle (deg)");
+  REQUIRE(b.reference_lines.size() == 1);
+  CHECK(b.reference_lines[0].second == 2.5);
+}
+
+TEST_CASE("campaign Pareto chart: the response's name and unit on the axis, the t and Lenth limits drawn") {
+  REQUIRE_MESSAGE(demcal::io::gnuplot_available(), "gnuplot is missing: scripts/setup.sh installs gnuplot-nox");
+  const std::string out = std::filesystem::temp_directory_path() / "demcal_test_campaign_pareto";
+  std::filesystem::remove_all(out);
+  const auto config = demcal::calib::read_campaign(std::string(DEMCAL_SOURCE_DIR) + "/data/campaigns/identity.json");
+  const auto result = demcal::calib::run_campaign(config, [&](const std::vector<demcal::calib::RunRequest>& r) {
+    return demcal::calib::run_plainly(r, demcal::calib::campaign_test_factory(config));
+  });
+  const auto& sc = result.summary["screening"];
+  REQUIRE(sc["t_limit"].is_number());
+  REQUIRE(sc["lenth_me"].is_number());
+  demcal::io::campaign_figures(result.summary, out);
+  std::ifstream gp(out + "/screening_pareto.gp");
+  const std::string script((std::istreambuf_iterator<char>(gp)), std::istreambuf_iterator<char>());
+  CHECK(script.find(fmt::format("|effect| on {} ({})", sc["response"].get<std::string>(), sc["unit"].get<std::string>())) != std::string::npos);
+  CHECK(script.find("response units") == std::string::npos);
+  CHECK(script.find("Lenth ME") != std::string::npos);
+  CHECK(script.find("t limit (alpha") != std::string::npos);
+  std::filesystem::remove_all(out);
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <set>
 
@@ -21,6 +22,8 @@
 #include "demcal/lab/lab_materials.hpp"
 #include "demcal/lab/registry.hpp"
 #include "demcal/stats/anova.hpp"
+#include "demcal/stats/distributions.hpp"
+#include "demcal/stats/sample_summary.hpp"
 #include "demcal/stats/curve_fit.hpp"
 #include "demcal/stats/response_model.hpp"
 #include "demcal/stats/uncertainty.hpp"
@@ -556,7 +559,16 @@ struct Chain {
                                       {fmt::format("Significant at alpha = {} (by |effect|): {}. R^2 = {:.4f}; the others stay at "
                                                    "the centre of their ranges.", sc.alpha, sig_names.empty() ? "none" : sig_names, a.r2),
                                        seed_note(pb_requests)}});
-    result.summary["screening"] = {{"effects", eff}, {"significant", json::array()}, {"r2", a.r2}, {"y", y_pb}};
+    // Significance limits on |effect| for the Pareto chart: the ANOVA's (t on the residual df, the
+    // design orthogonal so every effect has the same standard error) and Lenth's, which needs none.
+    const double se_effect = 2 * fm.standard_errors[fm.model.find_term(stats::Term{{0}, false})];
+    const double t_limit = fm.df_residual > 0 && std::isfinite(se_effect) ? stats::t_quantile(1 - sc.alpha / 2, fm.df_residual) * se_effect
+                                                                          : std::numeric_limits<double>::quiet_NaN();
+    const auto lenth = stats::lenth_analysis(fm);
+    result.summary["screening"] = {{"effects", eff}, {"significant", json::array()}, {"r2", a.r2}, {"y", y_pb},
+                                   {"response", response}, {"unit", sc.measured.unit}, {"alpha", sc.alpha},
+                                   {"t_limit", std::isfinite(t_limit) ? json(t_limit) : json(nullptr)},
+                                   {"lenth_me", std::isfinite(lenth.margin_of_error) ? json(lenth.margin_of_error) : json(nullptr)}};
     for (auto f : significant) result.summary["screening"]["significant"].push_back(names[f]);
     say("screening", "significant: " + (sig_names.empty() ? std::string("none") : sig_names));
     if (significant.empty()) {
@@ -806,8 +818,14 @@ struct Chain {
     say("joint", u.identifiable ? "calibrated point with intervals" : "solution is not unique (a set)");
   }
 
-  struct Verified { double mean = 0, sd = 0, error = 0; std::vector<double> y; };
+  struct Verified {
+    double mean = 0, sd = 0, error = 0, ci_low = 0, ci_high = 0, z = 0;
+    bool consistent = false;
+    std::vector<double> y;
+  };
 
+  // The runs' mean with its 95 % t interval, and whether it agrees with the measurement: z = (ȳ − y_m) /
+  // √(se² + s_m²) against ±1.96, the measurement's spread s_m counting as the uncertainty of its value.
   Verified verify(const std::string& test, const Measurement& m) {
     const VerificationStage& v = config.verification;
     const std::string response = response_of(test);
@@ -816,17 +834,29 @@ struct Chain {
     say("verification", fmt::format("{} runs of {} with new seeds", reqs.size(), test));
     Verified out;
     out.y = run_batch(reqs, response, m.per_si);
-    double ss = 0;
-    for (double x : out.y) out.mean += x / static_cast<double>(out.y.size());
-    for (double x : out.y) ss += (x - out.mean) * (x - out.mean);
-    out.sd = out.y.size() > 1 ? std::sqrt(ss / static_cast<double>(out.y.size() - 1)) : 0.0;
-    const double target = m.value * m.per_si;
+    const double target = m.value * m.per_si, spread = m.spread * m.per_si;
+    double se = 0;
+    if (out.y.size() >= 2) {
+      const stats::SampleSummary sm = stats::summarize_sample(out.y);
+      out.mean = sm.mean, out.sd = sm.sd, se = sm.se, out.ci_low = sm.ci_low, out.ci_high = sm.ci_high;
+    } else {
+      out.mean = out.ci_low = out.ci_high = out.y.front();
+    }
     out.error = std::abs(out.mean - target) / std::abs(target);
+    const double u = std::sqrt(se * se + spread * spread);
+    out.z = u > 0 ? (out.mean - target) / u : std::numeric_limits<double>::quiet_NaN();
+    out.consistent = std::isfinite(out.z) && std::abs(out.z) < 1.96;
     core::ReportTable t{"Verification runs", {"seed", fmt::format("{} ({})", response, m.unit)}, {}};
     for (std::size_t r = 0; r < out.y.size(); ++r) t.rows.push_back({std::to_string(reqs[r].options.seed), fixed(out.y[r])});
-    result.report.sections.push_back({"Verification: " + test, {}, {t},
-                                      {fmt::format("Mean {} ± {} {} against the measured {} {}: relative error {:.2f} %.", fixed(out.mean),
-                                                   fixed(out.sd, 3), m.unit, fixed(target), m.unit, 100 * out.error)}});
+    const std::string verdict =
+        !std::isfinite(out.z) ? "with one run and no stated spread, consistency is not tested"
+        : out.consistent      ? fmt::format("consistent with the measurement (z = {:.2f}, |z| < 1.96)", out.z)
+                              : fmt::format("NOT consistent with the measurement (z = {:.2f}, |z| >= 1.96)", out.z);
+    result.report.sections.push_back(
+        {"Verification: " + test, {}, {t},
+         {fmt::format("Mean {} {} (sd {}, 95 % interval {} to {}, {} runs) against the measured {} ± {} {}: relative error {:.2f} %, {}.",
+                      fixed(out.mean), m.unit, fixed(out.sd, 3), fixed(out.ci_low), fixed(out.ci_high), out.y.size(), fixed(target),
+                      fixed(spread, 3), m.unit, 100 * out.error, verdict)}});
     say("verification", fmt::format("{}: mean {} ± {} {}, error {:.2f} %", test, fixed(out.mean), fixed(out.sd, 3), m.unit, 100 * out.error));
     return out;
   }
@@ -843,7 +873,10 @@ struct Chain {
     for (std::size_t c = 0; c < checks.size(); ++c) {
       const Verified v = verify(checks[c].first, checks[c].second);
       const double target = checks[c].second.value * checks[c].second.per_si;
-      const json j{{"test", checks[c].first}, {"y", v.y}, {"mean", v.mean}, {"sd", v.sd}, {"measured", target}, {"relative_error", v.error}};
+      const Measurement& m = checks[c].second;
+      const json j{{"test", checks[c].first}, {"response", response_of(checks[c].first)}, {"unit", m.unit}, {"y", v.y}, {"mean", v.mean},
+                   {"sd", v.sd}, {"ci95", {v.ci_low, v.ci_high}}, {"measured", target}, {"measured_spread", m.spread * m.per_si},
+                   {"z", std::isfinite(v.z) ? json(v.z) : json(nullptr)}, {"consistent", v.consistent}, {"relative_error", v.error}};
       if (c == 0) {
         result.verification_mean = v.mean, result.verification_sd = v.sd, result.verification_error = v.error;
         result.summary["verification"] = j;

@@ -45,6 +45,31 @@ Figure sweep_figure(const json& st, const std::string& dir) {
   return {plot(p, dir + "/sweep_" + st["test"].get<std::string>()), "Sweep of " + st["parameter"].get<std::string>() + ": runs and fit"};
 }
 
+// The verification runs by run number, their mean with its 95 % interval, and the measurement with its spread.
+Figure verification_figure(const json& v, const std::string& dir) {
+  const std::string quantity = fmt::format("{} ({})", v["response"].get<std::string>(), v["unit"].get<std::string>());
+  LinePlot p{"Verification runs at the calibrated point", "verification run", quantity, {}, {v["measured"]}, "measured"};
+  p.integer_x = true;
+  const std::vector<double> y = v["y"];
+  Series runs{"runs (new seeds)", {}, {}, Series::Style::points};
+  for (std::size_t k = 0; k < y.size(); ++k) runs.x.push_back(static_cast<double>(k + 1)), runs.y.push_back(y[k]);
+  const double x0 = 0.6, x1 = static_cast<double>(y.size()) + 0.4;
+  auto level = [&](const std::string& title, double value, const std::string& look) {
+    return Series{title, {x0, x1}, {value, value}, Series::Style::lines, look};
+  };
+  const std::string mean_look = "lc rgb '#1f77b4'", interval_look = "lc rgb '#1f77b4' dt 3", spread_look = "lc rgb '#d62728' dt 4";
+  p.series = {runs, level(fmt::format("mean {:.4g}", v["mean"].get<double>()), v["mean"], mean_look)};
+  const std::vector<double> ci = v["ci95"];
+  p.series.push_back(level("mean: 95 % interval", ci[0], interval_look));
+  p.series.push_back(level("", ci[1], interval_look));  // an empty title keeps the pair to one key entry
+  const double spread = v["measured_spread"];
+  if (spread > 0) {
+    p.series.push_back(level("measured ± spread", v["measured"].get<double>() - spread, spread_look));
+    p.series.push_back(level("", v["measured"].get<double>() + spread, spread_look));
+  }
+  return {plot(p, dir + "/verification"), "Verification runs, their mean with its 95 % interval, against the measured value and its spread"};
+}
+
 }  // namespace
 
 namespace {
@@ -142,14 +167,21 @@ std::vector<Figure> campaign_figures(const json& summary, const std::string& dir
   if (summary.contains("single_factor"))
     for (const auto& st : summary["single_factor"]) out.push_back(sweep_figure(st, dir));
   if (summary.contains("screening")) {
-    BarPlot b;
-    b.title = "Plackett-Burman screening: effects";
-    b.xlabel = "effect (response units)";
-    for (const auto& e : summary["screening"]["effects"]) {
-      b.labels.push_back(e["factor"].get<std::string>() + (e["significant"].get<bool>() ? " *" : ""));
-      b.values.push_back(std::abs(e["effect"].get<double>()));
+    const json& sc = summary["screening"];
+    std::vector<std::string> factors;
+    std::vector<double> effects;
+    std::vector<bool> significant;
+    for (const auto& e : sc["effects"]) {
+      factors.push_back(e["factor"]);
+      effects.push_back(e["effect"]);
+      significant.push_back(e["significant"]);
     }
-    out.push_back({plot(b, dir + "/screening_pareto"), "Pareto chart of the screening effects (* significant)"});
+    std::vector<std::pair<std::string, double>> limits;
+    if (sc["t_limit"].is_number()) limits.emplace_back(fmt::format("t limit (alpha {})", sc["alpha"].get<double>()), sc["t_limit"]);
+    if (sc["lenth_me"].is_number()) limits.emplace_back("Lenth ME", sc["lenth_me"]);
+    const BarPlot b = pareto_chart("Plackett-Burman screening: effects", fmt::format("{} ({})", sc["response"].get<std::string>(), sc["unit"].get<std::string>()),
+                                   factors, effects, significant, limits);
+    out.push_back({plot(b, dir + "/screening_pareto"), "Pareto chart of the screening effects, largest on top (sign in brackets, * significant)"});
   }
   if (summary.contains("surface")) {
     auto f = surface_figures(summary["surface"], dir + "/surface", summary["surface"]["test"].get<std::string>() + " surface");
@@ -185,12 +217,7 @@ std::vector<Figure> campaign_figures(const json& summary, const std::string& dir
       }
   }
   if (summary.contains("verification")) {
-    LinePlot p{"Verification runs at the calibrated point", "run", "response", {}, {summary["verification"]["measured"]}, "measured"};
-    Series s{"runs", {}, {}, Series::Style::points};
-    const std::vector<double> y = summary["verification"]["y"];
-    for (std::size_t k = 0; k < y.size(); ++k) s.x.push_back(static_cast<double>(k + 1)), s.y.push_back(y[k]);
-    p.series = {s};
-    out.push_back({plot(p, dir + "/verification"), "Verification runs against the measured value"});
+    out.push_back(verification_figure(summary["verification"], dir));
   }
   return out;
 }

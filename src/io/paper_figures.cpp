@@ -46,18 +46,11 @@ std::vector<std::string> paper_figures(const std::string& dir, const std::string
   const auto pb = stats::fit(stats::ResponseModel::of_order(f6, stats::ModelOrder::linear), t6.numeric_columns(f6),
                              t6.numeric_column("repose_angle_deg"));
   const auto lenth = stats::lenth_analysis(pb);
-  std::vector<std::size_t> order(lenth.names.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return std::abs(lenth.effects[static_cast<Eigen::Index>(a)]) < std::abs(lenth.effects[static_cast<Eigen::Index>(b)]);
-  });
-  BarPlot bars{"Pareto chart of the Plackett-Burman effects (Table 6)", "|effect| on the repose angle (deg)", {}, {},
-               {{"ME", lenth.margin_of_error}, {"SME", lenth.simultaneous_margin_of_error}}};
-  for (std::size_t i : order) {
-    const double e = lenth.effects[static_cast<Eigen::Index>(i)];
-    bars.labels.push_back(fmt::format("{} ({})", lenth.names[i], e < 0 ? "-" : "+"));
-    bars.values.push_back(e);
-  }
+  std::vector<double> effects(lenth.effects.data(), lenth.effects.data() + lenth.effects.size());
+  std::vector<bool> significant;
+  for (double e : effects) significant.push_back(std::abs(e) > lenth.margin_of_error);
+  const BarPlot bars = pareto_chart("Pareto chart of the Plackett-Burman effects (Table 6)", "the repose angle (deg)", lenth.names, effects,
+                                    significant, {{"Lenth ME", lenth.margin_of_error}, {"Lenth SME", lenth.simultaneous_margin_of_error}});
   files.push_back(plot(bars, out + "/pareto_plackett_burman"));
 
   const doe::Coding coding = calib::table9_coding();

@@ -1,5 +1,7 @@
 #include "demcal/io/plot.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fmt/format.h>
@@ -57,13 +59,16 @@ std::string plot(const LinePlot& p, const std::string& stem) {
       d << "\n\n";
     }
   }
-  std::string body = fmt::format("set title {}\nset xlabel {}\nset ylabel {}\nset grid\nset key opaque box\n", quoted(p.title),
-                                 quoted(p.xlabel), quoted(p.ylabel));
+  // The offsets keep the outermost points off the frame.
+  std::string body = fmt::format("set title {}\nset xlabel {}\nset ylabel {}\nset grid\nset key opaque box\n"
+                                 "set offsets graph 0.05, graph 0.05, graph 0.08, graph 0.08\n",
+                                 quoted(p.title), quoted(p.xlabel), quoted(p.ylabel));
+  if (p.integer_x) body += "set xtics 1\nset mxtics 1\nset format x '%.0f'\n";
   std::string cmd = "plot ";
   for (std::size_t i = 0; i < p.series.size(); ++i) {
     const auto& s = p.series[i];
-    cmd += fmt::format("{}{} index {} {} title {}", i ? ", " : "", quoted(dat), i,
-                       s.style == Series::Style::points ? "with points pt 7 ps 1.3" : "with lines lw 2", quoted(s.title));
+    cmd += fmt::format("{}{} index {} {} {} title {}", i ? ", " : "", quoted(dat), i,
+                       s.style == Series::Style::points ? "with points pt 7 ps 1.3" : "with lines lw 2", s.look, quoted(s.title));
   }
   for (double h : p.horizontal_lines)
     cmd += fmt::format(", {:.10g} with lines dt 2 lw 1.5 lc rgb 'black' title {}", h, quoted(p.horizontal_label));
@@ -83,14 +88,31 @@ std::string plot(const BarPlot& p, const std::string& stem) {
       quoted(p.title), quoted(p.xlabel), p.labels.size() - 0.3);
   double xmax = 0;
   for (double v : p.values) xmax = std::max(xmax, std::abs(v));
-  for (const auto& [label, v] : p.reference_lines) {
+  // Limit labels stacked up from the bottom, where the smallest bars leave room, in front on a white box.
+  body += "set style textbox opaque noborder\n";
+  for (std::size_t k = 0; k < p.reference_lines.size(); ++k) {
+    const auto& [label, v] = p.reference_lines[k];
     xmax = std::max(xmax, v);
-    body += fmt::format("set arrow from {0},-0.7 to {0},{1} nohead dt 2 lw 1.5\nset label {2} at {0},{1} left offset 0.3,-0.6\n",
-                        v, p.labels.size() - 0.5, quoted(label));
+    body += fmt::format("set arrow from {0},-0.7 to {0},{1} nohead dt 2 lw 1.5 front\nset label {2} at {0},-0.7 left offset 0.3,{3} front boxed\n",
+                        v, p.labels.size() - 0.5, quoted(label), 0.6 + 1.2 * static_cast<double>(k));
   }
   body += fmt::format("set xrange [0:{}]\n", 1.15 * xmax);
   body += fmt::format("plot {} using (abs($2)/2):1:(abs($2)/2):(0.35):ytic(3) with boxxyerror\n", quoted(dat));
   return render(stem, body);
+}
+
+BarPlot pareto_chart(const std::string& title, const std::string& quantity, const std::vector<std::string>& factors,
+                     const std::vector<double>& effects, const std::vector<bool>& significant,
+                     const std::vector<std::pair<std::string, double>>& limits) {
+  std::vector<std::size_t> order(factors.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return std::abs(effects[a]) < std::abs(effects[b]); });
+  BarPlot bars{title, "|effect| on " + quantity, {}, {}, limits};
+  for (std::size_t i : order) {
+    bars.labels.push_back(fmt::format("{} ({}){}", factors[i], effects[i] < 0 ? "-" : "+", significant.at(i) ? " *" : ""));
+    bars.values.push_back(effects[i]);
+  }
+  return bars;
 }
 
 namespace {

@@ -11,6 +11,7 @@ struct Series {
   std::string title;
   std::vector<double> x, y;
   enum class Style { points, lines } style = Style::lines;
+  std::string look;  // extra gnuplot style, e.g. "lc rgb '#1f77b4' dt 2": series drawn as one pair share it
 };
 
 struct LinePlot {
@@ -18,6 +19,7 @@ struct LinePlot {
   std::vector<Series> series;
   std::vector<double> horizontal_lines;  // e.g. a measured target value
   std::string horizontal_label;
+  bool integer_x = false;                // x counts something (a run number): whole-number ticks only
 };
 
 struct BarPlot {  // horizontal bars sorted as given, with optional reference lines (Pareto chart)
@@ -26,6 +28,13 @@ struct BarPlot {  // horizontal bars sorted as given, with optional reference li
   std::vector<double> values;
   std::vector<std::pair<std::string, double>> reference_lines;
 };
+
+// A Pareto chart of effects: bars of |effect| sorted by size (the largest on top), each labelled
+// with its factor, its sign and "*" when significant, and the significance limits as dashed lines.
+// `quantity` names the response with its unit, e.g. "repose angle (deg)".
+BarPlot pareto_chart(const std::string& title, const std::string& quantity, const std::vector<std::string>& factors,
+                     const std::vector<double>& effects, const std::vector<bool>& significant,
+                     const std::vector<std::pair<std::string, double>>& limits);
 
 struct ContourPlot {  // z = f(x, y) on a grid, with labelled contour lines over a colour map
   std::string title, xlabel, ylabel, zlabel;
