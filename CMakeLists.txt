@@ -30,6 +30,17 @@ find_package(MPI REQUIRED COMPONENTS C)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
+# Most sources include nlohmann/json, Eigen and fmt, whose parsing is ~5 s of every compile; each
+# target precompiles them once (CI builds from scratch on two cores).
+option(DEMCAL_PCH "precompile the common third-party headers" ON)
+set(demcal_pch_headers <nlohmann/json.hpp> <Eigen/Dense> <fmt/format.h> <algorithm> <cmath> <filesystem>
+                       <functional> <map> <string> <vector>)
+function(demcal_precompile target)
+  if(DEMCAL_PCH)
+    target_precompile_headers(${target} PRIVATE ${demcal_pch_headers})
+  endif()
+endfunction()
+
 # One library per module; the DEPS list is the layering of DESIGN.md
 # (core <- dem <- lab; core <- stats <- doe; calib uses both; io and cli on top).
 function(demcal_module name)
@@ -37,6 +48,7 @@ function(demcal_module name)
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
   if(sources)
     add_library(demcal_${name} STATIC ${sources})
+    demcal_precompile(demcal_${name})
     target_include_directories(demcal_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include)
     target_link_libraries(demcal_${name} PUBLIC ${M_DEPS})
   else()
@@ -76,6 +88,7 @@ target_compile_definitions(demcal_mpi PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPIC
 file(GLOB cli_sources CONFIGURE_DEPENDS src/cli/*.cpp)
 add_executable(demcal ${cli_sources})
 target_link_libraries(demcal PRIVATE demcal_io demcal_mpi CLI11::CLI11)
+demcal_precompile(demcal)
 target_compile_definitions(demcal PRIVATE DEMCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # A developer working on one module can build only its tests:
@@ -86,6 +99,7 @@ enable_testing()
 file(GLOB test_sources CONFIGURE_DEPENDS ${DEMCAL_TEST_GLOB})
 add_executable(demcal_tests ${test_sources})
 target_link_libraries(demcal_tests PRIVATE ${DEMCAL_TEST_LIBS} doctest::doctest)
+demcal_precompile(demcal_tests)
 target_compile_definitions(demcal_tests PRIVATE
   DEMCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DEMCAL_CLI="$<TARGET_FILE:demcal>"
