@@ -3,6 +3,8 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <sys/wait.h>
@@ -109,4 +111,42 @@ TEST_CASE("fit --target inverts the model and reports an unreachable target") {
   REQUIRE(r.code == 0);
   j = nlohmann::json::parse(r.output);
   CHECK(j["inversion"]["reached"] == false);
+}
+
+TEST_CASE("command-line errors exit 2 and name the option; values never wrap") {
+  auto r = run("loop a.json b.json --jobs 0");
+  CHECK(r.code == 2);
+  CHECK(r.output.find("--jobs") != std::string::npos);
+  r = run("lab rebound --seed -1");
+  CHECK(r.code == 2);
+  CHECK(r.output.find("--seed") != std::string::npos);
+  r = run("doe plackett-burman --runs 12 -f A=0:1 --randomize -1");
+  CHECK(r.code == 2);
+  r = run("calibrate " + std::string(DEMCAL_SOURCE_DIR) + "/data/campaigns/identity.json --jobs -1");
+  CHECK(r.code == 2);
+  CHECK(r.output.find("--jobs") != std::string::npos);
+  r = run("fit --no-such-flag");
+  CHECK(r.code == 2);
+  CHECK(run("--help").code == 0);
+  CHECK(run("--version").code == 0);
+}
+
+TEST_CASE("input files: a directory, a missing file and a number beyond double range name the path and exit 2") {
+  const auto dir = test_support::fresh_dir("cli_input_files");
+  std::filesystem::create_directories(dir);
+  auto r = run("calibrate " + dir.string());
+  CHECK(r.code == 2);
+  CHECK(r.output.find(dir.string() + " is a directory") != std::string::npos);
+  r = run("fit " + dir.string());
+  CHECK(r.code == 2);
+  CHECK(r.output.find("is a directory") != std::string::npos);
+  r = run("simulate " + (dir / "missing.json").string());
+  CHECK(r.code == 2);
+  CHECK(r.output.find("missing.json does not exist") != std::string::npos);
+  const auto huge = dir / "huge.json";
+  std::ofstream(huge) << R"({"schema": "demcal.campaign/1", "seed": 1e999})";
+  r = run("calibrate " + huge.string());
+  CHECK(r.code == 2);
+  CHECK(r.output.find(huge.string()) != std::string::npos);
+  std::filesystem::remove_all(dir);
 }

@@ -239,7 +239,7 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_option("config", a->config, "campaign config JSON (schema demcal.campaign/1)")->required();
   cmd->add_option("--out,-o", a->out, "output directory (default: out/<campaign name>)");
   cmd->add_option("--store", a->store, "SQLite run store (default: <out>/runs.db); reused to resume");
-  cmd->add_option("--jobs,-j", a->jobs, "concurrent runs without MPI (default: the config's jobs)");
+  cmd->add_option("--jobs,-j", a->jobs, "concurrent runs without MPI (default: the config's jobs)")->check(CLI::Range(1, 256));
   cmd->add_flag("--quiet,-q", a->quiet, "no progress output");
   cmd->add_flag("--no-plots", a->no_plots, "skip the gnuplot figures");
   cmd->callback([a] {

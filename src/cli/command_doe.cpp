@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "demcal/core/input_file.hpp"
 #include "demcal/core/error.hpp"
 #include "demcal/doe/doe.hpp"
 
@@ -26,8 +27,7 @@ struct DoeArgs {
 std::vector<doe::Factor> read_factors(const DoeArgs& a) {
   std::vector<doe::Factor> f;
   if (!a.factors_file.empty()) {
-    std::ifstream in(a.factors_file);
-    if (!in) throw core::InputError(a.factors_file, "cannot open the file for reading");
+    std::ifstream in = core::open_input_file(a.factors_file, "--factors");
     nlohmann::json j;
     try {
       j = nlohmann::json::parse(in);
@@ -58,7 +58,7 @@ void print(const doe::Design& d, const DoeArgs& a) {
 CLI::App* with_common(CLI::App* sub, const std::shared_ptr<DoeArgs>& a) {
   sub->add_option("--factor,-f", a->factor_specs, "factor as NAME=LOW:HIGH[:UNIT] (repeatable)");
   sub->add_option("--factors", a->factors_file, "JSON file: [{\"name\",\"low\",\"high\",\"unit\"}, ...]");
-  sub->add_option("--randomize", a->randomize, "randomize the run order with this seed");
+  sub->add_option("--randomize", a->randomize, "randomize the run order with this seed")->check(CLI::NonNegativeNumber);
   sub->add_option("--format", a->format, "csv | json")->check(CLI::IsMember({"csv", "json"}))->capture_default_str();
   return sub;
 }

@@ -17,7 +17,7 @@ void add_export_command(CLI::App& app) {
   auto* paper = cmd->add_flag("--paper-data", a->paper, "derive the set from the paper's tabulated data (no DEM runs)");
   from->excludes(paper);
   cmd->add_option("--data", a->data, "folder with the paper's tables")->capture_default_str();
-  cmd->add_option("--seed", a->seed, "seed of the inversion's solution-set sampling")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "seed of the inversion's solution-set sampling")->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->add_option("--out,-o", a->out, "output file (default: standard output)");
   cmd->callback([a] {
     if (a->from.empty() && !a->paper) throw core::InputError("export", "give --from FILE or --paper-data");

@@ -34,7 +34,7 @@ void add_fit_command(CLI::App& app) {
   cmd->add_flag("--json", a->json, "print JSON instead of Markdown");
   cmd->add_option("--target", a->target, "invert the fitted model to this response value inside the design cube");
   cmd->add_option("--tolerance", a->tolerance, "|prediction - target| that counts as reached")->capture_default_str();
-  cmd->add_option("--seed", a->seed, "seed for sampling the solution set")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "seed for sampling the solution set")->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->callback([a] {
     const auto order = stats::parse_model_order(a->model, "--model");
     const auto table = core::CsvTable::read(a->csv);

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "demcal/core/input_file.hpp"
 #include "demcal/calib/paper_calibration.hpp"
 #include "demcal/calib/replicates.hpp"
 #include "demcal/core/csv.hpp"
@@ -80,8 +81,7 @@ nlohmann::json with_default_geometry(const std::string& test, nlohmann::json con
 
 nlohmann::json load_config(const std::string& path) {
   if (path.empty()) return nlohmann::json::object();
-  std::ifstream in(path);
-  if (!in) throw core::InputError("--config", "cannot read " + path);
+  std::ifstream in = core::open_input_file(path, "--config");
   try {
     return nlohmann::json::parse(in);
   } catch (const nlohmann::json::parse_error& e) {
@@ -199,7 +199,7 @@ void add_lab_command(CLI::App& app) {
   cmd->add_option("--complete-from", a->complete_from,
                   "parameter-set JSON whose parameters fill in those the set lacks (e.g. pairs a campaign did not calibrate)");
   cmd->add_option("--config", a->config, "JSON file with the test's settings (keys: see README)");
-  cmd->add_option("--seed", a->options.seed, "seed of every random choice of the run")->capture_default_str();
+  cmd->add_option("--seed", a->options.seed, "seed of every random choice of the run")->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->add_option("--profile", a->options.profile, "quick | paper")->capture_default_str();
   cmd->add_option("--vtk", a->options.vtk_dir, "directory for snapshots / images where the test writes them");
   cmd->add_flag("--json", a->json, "print the result as JSON");
@@ -207,7 +207,7 @@ void add_lab_command(CLI::App& app) {
   cmd->add_option("--replicates", a->replicates,
                   fmt::format("run N seeds (--seed, --seed+1, ...) and report mean, sd, se, 95 % interval and CPU s per "
                               "replicate; 2..{}", calib::max_replicates));
-  cmd->add_option("--jobs", a->jobs, "replicates run at once, sharing the cores; 0: one per core")->capture_default_str();
+  cmd->add_option("--jobs", a->jobs, "replicates run at once, sharing the cores; 0: one per core")->capture_default_str()->check(CLI::Range(0, 1024));
   cmd->add_option("--store", a->store, "run-store file for --replicates: finished replicates survive a kill and are reused");
   cmd->callback([a] {
     core::ParameterSet s = load_parameters(a->params, a->paper, a->data);
@@ -285,7 +285,7 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("--replicates", a->replicates,
                   "seeds per value (the same seeds at every value: common random numbers); the table gives mean and "
                   "95 % interval, and a trend not significant against the replicates' noise is not inverted");
-  cmd->add_option("--jobs", a->jobs, "replicates run at once, sharing the cores; 0: one per core")->capture_default_str();
+  cmd->add_option("--jobs", a->jobs, "replicates run at once, sharing the cores; 0: one per core")->capture_default_str()->check(CLI::Range(0, 1024));
   cmd->add_option("--alpha", a->alpha, "significance level of the trend test (with --replicates)")->capture_default_str();
   auto* params = cmd->add_option("--params", a->params, "parameter-set JSON");
   auto* paper = cmd->add_flag("--paper-data", a->paper, "use the set derived from the paper's tables");
@@ -298,7 +298,7 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("--reference", a->reference, "comma-separated reference responses (e.g. the paper's), display units");
   cmd->add_option("--form", a->form, "curve form: linear, quadratic, cubic, exponential, power, logarithmic")->capture_default_str();
   cmd->add_option("--csv", a->csv, "also write the runs as CSV (x, y in display units)");
-  cmd->add_option("--seed", a->options.seed, "seed of every run")->capture_default_str();
+  cmd->add_option("--seed", a->options.seed, "seed of every run")->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->add_option("--profile", a->options.profile, "quick | paper")->capture_default_str();
   cmd->callback([a] {
     core::ParameterSet base = load_parameters(a->params, a->paper, a->data);

@@ -16,7 +16,7 @@ void add_paper_tables_command(CLI::App& app) {
   cmd->add_option("--data", args->data, "folder with the paper's tables as CSV")->capture_default_str();
   cmd->add_flag("--json", args->json, "print JSON instead of Markdown");
   cmd->add_option("--plots", args->plots, "also draw Fig. 3, a Pareto chart and Fig. 5 (PNG and SVG) into this folder");
-  cmd->add_option("--seed", args->seed, "seed for sampling the inversion's solution set")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "seed for sampling the inversion's solution set")->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->callback([args] {
     const auto report = calib::paper_tables({args->data, args->seed, 300});
     if (args->json) std::cout << io::to_json(report).dump(2) << "\n";

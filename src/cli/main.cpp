@@ -23,7 +23,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version end with 0; every command-line error with 2, as an input error does.
+    return app.exit(e) == 0 ? 0 : 2;
   } catch (const demcal::core::InputError& e) {
     std::cerr << "demcal: error: " << e.what() << "\n";
     return 2;

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "demcal/core/error.hpp"
+#include "demcal/core/input_file.hpp"
 
 namespace demcal::core {
 
@@ -68,8 +69,7 @@ CsvTable CsvTable::parse(std::istream& in, const std::string& source) {
 }
 
 CsvTable CsvTable::read(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "cannot open the file for reading");
+  std::ifstream in = open_input_file(path, path);
   return parse(in, path);
 }
 

@@ -3,11 +3,13 @@
 #include <algorithm>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <utility>
 #include <vector>
 
+#include "demcal/core/input_file.hpp"
 namespace demcal::core {
 
 using nlohmann::json;
@@ -36,11 +38,10 @@ std::string required_text(const json& j, const std::string& key, const std::stri
 }
 
 json read_json_file(const std::string& path, const std::string& field) {
-  std::ifstream in(path);
-  if (!in) throw InputError(field, "cannot read " + path);
+  std::ifstream in = open_input_file(path, field);
   try {
     return json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse errors, and numbers beyond double range (1e999)
     throw InputError(field, fmt::format("{} is not valid JSON: {}", path, e.what()));
   }
 }

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "demcal/core/error.hpp"
+#include "demcal/core/input_file.hpp"
 #include "demcal/core/quantity.hpp"
 
 namespace demcal::core {
@@ -175,8 +176,7 @@ ParameterSet parameter_set_from_json(const json& j) {
 }
 
 ParameterSet read_parameter_set(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "cannot open the file for reading");
+  std::ifstream in = open_input_file(path, path);
   json j;
   try {
     j = json::parse(in);

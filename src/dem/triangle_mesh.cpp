@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "demcal/core/error.hpp"
+#include "demcal/core/input_file.hpp"
 
 namespace demcal::dem {
 
@@ -77,8 +78,7 @@ TriangleMesh::TriangleMesh(const std::vector<std::array<Vector3d, 3>>& triangles
 }
 
 TriangleMesh TriangleMesh::read_stl(const std::string& path, double scale) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "cannot open the STL file for reading");
+  std::ifstream in = core::open_input_file(path, path, std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (!(scale > 0) || !std::isfinite(scale)) throw InputError(path, "the STL scale must be a positive number");
   std::vector<std::array<Vector3d, 3>> tris;

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "demcal/core/error.hpp"
+#include "demcal/core/input_file.hpp"
 #include "demcal/core/parameter_set.hpp"
 #include "demcal/dem/time_step.hpp"
 
@@ -420,8 +421,7 @@ SceneConfig parse_scene(const json& j, const std::string& base_directory) {
 }
 
 SceneConfig read_scene(const std::string& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file, "cannot open the scene file");
+  std::ifstream in = core::open_input_file(file, file);
   std::stringstream text;
   text << in.rdbuf();
   json j;

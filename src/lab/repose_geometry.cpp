@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "demcal/core/error.hpp"
+#include "demcal/core/input_file.hpp"
 
 namespace demcal::lab {
 
@@ -79,8 +80,7 @@ ReposeGeometry repose_geometry_from_json(const json& j) {
 }
 
 ReposeGeometry read_repose_geometry(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "cannot open the repose geometry file");
+  std::ifstream in = core::open_input_file(path, path);
   json j;
   try {
     in >> j;
