@@ -11,6 +11,7 @@
 
 #include "demcal/calib/campaign.hpp"
 #include "demcal/core/error.hpp"
+#include "demcal/core/json_field.hpp"
 #include "demcal/core/parameter_set.hpp"
 #include <unistd.h>
 
@@ -368,4 +369,14 @@ TEST_CASE("verification: the runs' mean with its 95 % t interval, and its agreem
   for (const auto& s : result.report.sections)
     for (const auto& note : s.notes) noted = noted || note.find("95 % interval") != std::string::npos;
   CHECK(noted);
+}
+
+TEST_CASE("a campaign's or loop's name stays a folder name under the output root") {
+  auto j = core::read_json_file(std::string(DEMCAL_SOURCE_DIR) + "/data/campaigns/identity.json", "config");
+  for (const char* bad : {"../../../somewhere", "/tmp/x", "a/b", ".hidden", ""}) {
+    j["name"] = bad;
+    CHECK_THROWS_WITH_AS(calib::campaign_from_json(j), doctest::Contains("name: '"), core::InputError);
+  }
+  j["name"] = "paper-quick_2.v1";
+  CHECK_NOTHROW(calib::campaign_from_json(j));
 }

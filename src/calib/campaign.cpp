@@ -100,6 +100,7 @@ CampaignConfig campaign_from_json(const json& j) {
   if (get<std::string>(j, "schema", "config", "") != campaign_schema)
     throw InputError("schema", fmt::format("must be \"{}\"", campaign_schema));
   c.name = get<std::string>(j, "name", "config", "campaign");
+  core::require_file_name("name", c.name);
   c.profile = get<std::string>(j, "profile", "config", "quick");
   lab::RunOptions probe;
   probe.profile = c.profile;

@@ -92,6 +92,7 @@ LoopConfig loop_config_from_json(const json& j) {
   LoopConfig c;
   c.canonical_text = j.dump();
   c.name = j.contains("name") ? core::required_text(j, "name", "loop") : "loop";
+  core::require_file_name("name", c.name);
   read_run_settings(j, c.profile, c.seed);
   if (j.contains("fixed")) {
     c.fixed = parameters_from_object(j["fixed"], "fixed");

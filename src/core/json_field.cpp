@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -35,6 +36,14 @@ double required_number(const json& j, const std::string& key, const std::string&
 std::string required_text(const json& j, const std::string& key, const std::string& field) {
   if (!j.contains(key) || !j.at(key).is_string()) throw InputError(field + "." + key, "is required (a string)");
   return j.at(key).get<std::string>();
+}
+
+void require_file_name(const std::string& field, const std::string& name) {
+  const bool plain = !name.empty() && name.size() <= 128 && name.front() != '.' &&
+                     std::all_of(name.begin(), name.end(), [](unsigned char c) { return std::isalnum(c) || c == '.' || c == '-' || c == '_'; });
+  if (!plain)
+    throw InputError(field, fmt::format("'{}' becomes a folder name under the output root: use letters, digits, '.', '-' and '_' "
+                                        "only (1-128 characters, not starting with '.')", name));
 }
 
 json read_json_file(const std::string& path, const std::string& field) {

@@ -56,6 +56,11 @@ struct NumberField {
 };
 void read_number_fields(const nlohmann::json& j, const std::string& what, const std::vector<NumberField>& fields);
 
+// A name that becomes a folder under the output root ("out/<name>"): InputError naming `field` unless
+// it is a plain file name (letters, digits, '.', '-', '_', not starting with '.'), so it can never
+// climb out of the root or point elsewhere.
+void require_file_name(const std::string& field, const std::string& name);
+
 // The JSON document in the file at `path`; InputError naming `field` if it cannot be read or parsed.
 nlohmann::json read_json_file(const std::string& path, const std::string& field);
 
