@@ -1,6 +1,7 @@
 // The demcal executable end to end: bad input gives a clear error and exit code 2, never a crash.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -49,6 +50,35 @@ TEST_CASE("fit --json reproduces Table 10's model row") {
   CHECK(j["anova"][0]["source"] == "Model");
   CHECK(j["anova"][0]["ss"].get<double>() == doctest::Approx(169.61).epsilon(1e-4));
   CHECK(j["anova"][0]["df"] == 9);
+  // The stationary point's place, as the Markdown states it.
+  REQUIRE(j["canonical"]["inside_design_region"].is_boolean());
+  const auto md = run("fit " + paper("table9_box_behnken.csv") + " --model quadratic");
+  CHECK(j["canonical"]["inside_design_region"].get<bool>() == (md.output.find("outside the design cube") == std::string::npos));
+}
+
+TEST_CASE("fit --json gives Lenth's PSE, ME, SME and the effects of a screening design") {
+  const auto r = run("fit " + paper("table6_plackett_burman.csv") + " --factors A,B,C,D,E,F,G --response repose_angle_deg --model linear --json");
+  REQUIRE(r.code == 0);
+  const auto j = nlohmann::json::parse(r.output);
+  const auto& l = j["lenth"];
+  REQUIRE(l["effects"].size() == 7);
+  // Independently from the coded coefficients: effects 2b, s0 = 1.5 median|c|, PSE = 1.5 median{|c| < 2.5 s0}.
+  std::vector<double> c;
+  for (const auto& t : j["coefficients_coded"])
+    if (t["term"] != "Intercept") c.push_back(std::abs(2 * t["estimate"].get<double>()));
+  REQUIRE(c.size() == 7);
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  };
+  const double s0 = 1.5 * median(c);
+  std::vector<double> kept;
+  for (double x : c)
+    if (x < 2.5 * s0) kept.push_back(x);
+  CHECK(l["pse"].get<double>() == doctest::Approx(1.5 * median(kept)));
+  CHECK(l["me"].get<double>() > l["pse"].get<double>());
+  CHECK(l["sme"].get<double>() > l["me"].get<double>());
+  for (const auto& e : l["effects"]) CHECK(e["above_me"].get<bool>() == (std::abs(e["effect"].get<double>()) > l["me"].get<double>()));
 }
 
 TEST_CASE("doe: designs print, bad arguments name themselves") {

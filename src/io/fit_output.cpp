@@ -171,7 +171,17 @@ nlohmann::json to_json(const FitReport& r) {
     j["canonical"] = {{"stationary_point_coded", std::vector<double>(ca.stationary_point.data(), ca.stationary_point.data() + ca.stationary_point.size())},
                       {"stationary_response", ca.stationary_response},
                       {"eigenvalues", std::vector<double>(ca.eigenvalues.data(), ca.eigenvalues.data() + ca.eigenvalues.size())},
-                      {"nature", stats::to_string(ca.nature)}};
+                      {"nature", stats::to_string(ca.nature)}, {"inside_design_region", ca.inside_design_region}};
+  }
+  if (is_first_order(fm) && fm.model.factor_count() >= 3) {
+    const auto l = stats::lenth_analysis(fm);
+    nlohmann::json effects = nlohmann::json::array();
+    for (std::size_t i = 0; i < l.names.size(); ++i) {
+      const double e = l.effects[static_cast<Eigen::Index>(i)];
+      effects.push_back({{"factor", l.names[i]}, {"effect", e}, {"above_me", std::abs(e) > l.margin_of_error},
+                         {"above_sme", std::abs(e) > l.simultaneous_margin_of_error}});
+    }
+    j["lenth"] = {{"pse", l.pse}, {"me", l.margin_of_error}, {"sme", l.simultaneous_margin_of_error}, {"df", l.df}, {"effects", effects}};
   }
   if (r.inversion) {
     const auto v = [](const Eigen::VectorXd& x) { return std::vector<double>(x.data(), x.data() + x.size()); };
