@@ -39,11 +39,11 @@ std::string required_text(const json& j, const std::string& key, const std::stri
 }
 
 void require_file_name(const std::string& field, const std::string& name) {
-  const bool plain = !name.empty() && name.size() <= 128 && name.front() != '.' &&
-                     std::all_of(name.begin(), name.end(), [](unsigned char c) { return std::isalnum(c) || c == '.' || c == '-' || c == '_'; });
+  const bool plain = !name.empty() && name.size() <= 128 && name.front() != '.' && name.front() != ' ' && name.back() != ' ' &&
+                     std::all_of(name.begin(), name.end(), [](unsigned char c) { return std::isalnum(c) || c == '.' || c == '-' || c == '_' || c == ' '; });
   if (!plain)
-    throw InputError(field, fmt::format("'{}' becomes a folder name under the output root: use letters, digits, '.', '-' and '_' "
-                                        "only (1-128 characters, not starting with '.')", name));
+    throw InputError(field, fmt::format("'{}' becomes a folder name under the output root: use letters, digits, spaces, '.', '-' and "
+                                        "'_' only (1-128 characters, not starting with '.' or a space)", name));
 }
 
 json read_json_file(const std::string& path, const std::string& field) {

@@ -57,7 +57,7 @@ struct NumberField {
 void read_number_fields(const nlohmann::json& j, const std::string& what, const std::vector<NumberField>& fields);
 
 // A name that becomes a folder under the output root ("out/<name>"): InputError naming `field` unless
-// it is a plain file name (letters, digits, '.', '-', '_', not starting with '.'), so it can never
+// it is a plain file name (letters, digits, spaces, '.', '-', '_', not starting with '.'), so it can never
 // climb out of the root or point elsewhere.
 void require_file_name(const std::string& field, const std::string& name);
 
