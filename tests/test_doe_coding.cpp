@@ -59,3 +59,14 @@ TEST_CASE("bad factors are rejected with the field named") {
   CHECK_THROWS_WITH_AS(table5_bcg().index_of("Z"), doctest::Contains("known factors are"),
                        InputError);
 }
+
+TEST_CASE("coding: a coded bound or centre reached with round-off maps to the bound or centre exactly") {
+  const Coding c({{"gamma", 0.0, 0.4, "J/m^2"}});
+  double coded = 0.0;
+  for (int s = 0; s < 10; ++s) coded -= 0.1;  // ten steps of 0.1 from the centre: −0.9999999999999999
+  REQUIRE(coded != -1.0);
+  CHECK(c.to_natural(0, coded) == 0.0);
+  CHECK(c.to_natural(0, 1.0 - 1e-15) == 0.4);
+  CHECK(c.to_natural(0, 1e-14) == 0.2);
+  CHECK(c.to_natural(0, -0.5) == doctest::Approx(0.1));
+}

@@ -71,6 +71,13 @@ double Coding::to_coded(std::size_t i, double natural) const {
 }
 
 double Coding::to_natural(std::size_t i, double coded) const {
+  // A coded ±1 or 0 reached by sums of steps carries round-off (−1 + 2.8e−17): it means the bound or
+  // the centre itself, which a report should print and a run should use exactly (a surface energy
+  // of 0, not 2.8e−17 J/m²).
+  constexpr double snap = 1e-12;
+  if (std::abs(coded + 1) < snap) return factor(i).low;
+  if (std::abs(coded - 1) < snap) return factor(i).high;
+  if (std::abs(coded) < snap) return centre(i);
   return centre(i) + half_range(i) * coded;
 }
 
