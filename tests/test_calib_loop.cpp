@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -197,4 +199,22 @@ TEST_CASE("loop and truth configs: bad input names the field") {
   const json truth{{"schema", "demcal.truth/1"}, {"parameters", {{"seed.density", 1279}}},
                    {"conditions", json::array({{{"test", "rebound"}}})}};
   CHECK_THROWS_WITH_AS(calib::truth_config_from_json(truth), doctest::Contains("noise"), core::InputError);
+}
+
+TEST_CASE("measurements: the docs' example reads its values in the unit it states; a value without a stated unit is refused") {
+  // The JSON example of docs/closing-the-loop.md, as a user would copy it.
+  std::ifstream doc(std::string(DEMCAL_SOURCE_DIR) + "/docs/closing-the-loop.md");
+  const std::string text((std::istreambuf_iterator<char>(doc)), std::istreambuf_iterator<char>());
+  const auto start = text.find("{\"schema\": \"demcal.measurements/1\"");
+  REQUIRE(start != std::string::npos);
+  const auto end = text.find("```", start);
+  const auto d = calib::measurements_from_json(json::parse(text.substr(start, end - start)));
+  REQUIRE(d.records.size() == 2);
+  CHECK(d.records[1].response == "rebound_height");
+  CHECK(d.records[1].value == doctest::Approx(0.0152));         // 15.2 mm, not 15.2 m
+  CHECK(d.records[1].conditions.at("drop_height") == doctest::Approx(0.300));
+  const json unitless{{"schema", "demcal.measurements/1"}, {"units", {{"drop_height", "mm"}}},
+                      {"records", json::array({{{"test", "rebound"}, {"conditions", {{"drop_height", 150}}}, {"value", 8.0}, {"uncertainty", 0.2}}})}};
+  CHECK_THROWS_WITH_AS(calib::measurements_from_json(unitless), doctest::Contains("records[0]: the unit of its value is not stated"),
+                       core::InputError);
 }

@@ -8,6 +8,8 @@
 #include "demcal/core/csv.hpp"
 #include "demcal/core/error.hpp"
 #include "demcal/core/json_field.hpp"
+#include "demcal/lab/registry.hpp"
+#include "demcal/lab/virtual_test.hpp"
 
 namespace demcal::calib {
 
@@ -17,6 +19,24 @@ using nlohmann::json;
 namespace {
 
 double to_si(const MeasurementData& d, const std::string& name) { return 1 / per_si(d, name); }
+
+// The name under which a JSON record's value has its unit: the record's response, or (when it names
+// none) the test's first response, or the test itself. A value whose unit is keyed by none of them,
+// in a file that states units at all, is an error: reading it as SI would silently take millimetres
+// for metres. A record resolved through the test's response gets that response, explicitly.
+std::string value_unit_key(const MeasurementData& d, MeasurementRecord& r, const std::string& field) {
+  if (!r.response.empty()) return r.response;
+  std::string first;
+  try {
+    first = lab::make_virtual_test(r.test)->responses().front();
+  } catch (const InputError&) {
+  }
+  if (!first.empty() && d.units.count(first)) return r.response = first;
+  if (d.units.count(r.test) || d.units.empty()) return r.test;
+  throw InputError(field, fmt::format("the unit of its value is not stated: 'units' has none under its response '{}' or its test '{}' "
+                                      "(add one, e.g. \"{}\": \"mm\", or name the response in the record)",
+                                      first.empty() ? "?" : first, r.test, first.empty() ? r.test : first));
+}
 
 void finish_record(MeasurementRecord& r, const std::string& field, bool has_uncertainty) {
   if (!r.replicates.empty()) {
@@ -84,7 +104,7 @@ MeasurementData measurements_from_json(const json& j, const std::string& source)
       for (const auto& [name, v] : rj["conditions"].items())
         r.conditions[name] = core::required_number(rj["conditions"], name, field + ".conditions") * to_si(d, name);
     }
-    const double f = to_si(d, r.response.empty() ? r.test : r.response);
+    const double f = to_si(d, value_unit_key(d, r, field));
     const bool has_value = rj.contains("value"), has_reps = rj.contains("replicates");
     if (has_value == has_reps) throw InputError(field, "needs exactly one of 'value' and 'replicates'");
     if (has_value) r.value = core::required_number(rj, "value", field) * f;
