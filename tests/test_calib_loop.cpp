@@ -218,3 +218,20 @@ TEST_CASE("measurements: the docs' example reads its values in the unit it state
   CHECK_THROWS_WITH_AS(calib::measurements_from_json(unitless), doctest::Contains("records[0]: the unit of its value is not stated"),
                        core::InputError);
 }
+
+TEST_CASE("measurements: a CSV's value unit, a synth file's round trip, both in the unit they state") {
+  const auto dir = test_support::fresh_dir("measurements_units");
+  std::filesystem::create_directories(dir);
+  const auto csv = dir / "rebound.csv";
+  std::ofstream(csv) << "test,drop_height[mm],value[mm],uncertainty\nrebound,150,8.0,0.2\nrebound,300,15.2,0.3\n";
+  const auto d = calib::read_measurements(csv.string());
+  CHECK(d.records[1].response == "rebound_height");
+  CHECK(d.records[1].value == doctest::Approx(0.0152));
+  CHECK(d.records[1].uncertainty == doctest::Approx(0.0003));
+  CHECK(calib::per_si(d, "rebound_height") == doctest::Approx(1000));
+  // Written and read back: the same SI values.
+  const auto back = calib::measurements_from_json(calib::to_json(d));
+  CHECK(back.records[1].value == doctest::Approx(0.0152));
+  CHECK(back.records[0].conditions.at("drop_height") == doctest::Approx(0.150));
+  std::filesystem::remove_all(dir);
+}

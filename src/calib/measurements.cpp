@@ -20,18 +20,23 @@ namespace {
 
 double to_si(const MeasurementData& d, const std::string& name) { return 1 / per_si(d, name); }
 
-// The name under which a JSON record's value has its unit: the record's response, or (when it names
-// none) the test's first response, or the test itself. A value whose unit is keyed by none of them,
-// in a file that states units at all, is an error: reading it as SI would silently take millimetres
-// for metres. A record resolved through the test's response gets that response, explicitly.
-std::string value_unit_key(const MeasurementData& d, MeasurementRecord& r, const std::string& field) {
-  if (!r.response.empty()) return r.response;
-  std::string first;
+// The response a record of `test` measures when it names none (the loop's rule too); "" for a test
+// the registry does not know (the record is refused later, naming it).
+std::string first_response(const std::string& test) {
   try {
-    first = lab::make_virtual_test(r.test)->responses().front();
+    return lab::make_virtual_test(test)->responses().front();
   } catch (const InputError&) {
+    return "";
   }
-  if (!first.empty() && d.units.count(first)) return r.response = first;
+}
+
+// The name under which a record's value has its unit: the record's response, or (when it names none)
+// the test's first response, or the test itself. A value whose unit is keyed by none of them, in data
+// that state units at all, is an error: reading it as SI would silently take millimetres for metres.
+std::string value_unit_key(const MeasurementData& d, const MeasurementRecord& r, const std::string& field) {
+  if (!r.response.empty()) return r.response;
+  const std::string first = first_response(r.test);
+  if (!first.empty() && d.units.count(first)) return first;
   if (d.units.count(r.test) || d.units.empty()) return r.test;
   throw InputError(field, fmt::format("the unit of its value is not stated: 'units' has none under its response '{}' or its test '{}' "
                                       "(add one, e.g. \"{}\": \"mm\", or name the response in the record)",
@@ -104,7 +109,9 @@ MeasurementData measurements_from_json(const json& j, const std::string& source)
       for (const auto& [name, v] : rj["conditions"].items())
         r.conditions[name] = core::required_number(rj["conditions"], name, field + ".conditions") * to_si(d, name);
     }
-    const double f = to_si(d, value_unit_key(d, r, field));
+    const std::string unit_key = value_unit_key(d, r, field);
+    if (r.response.empty() && unit_key != r.test) r.response = unit_key;  // resolved: say so in the record
+    const double f = to_si(d, unit_key);
     const bool has_value = rj.contains("value"), has_reps = rj.contains("replicates");
     if (has_value == has_reps) throw InputError(field, "needs exactly one of 'value' and 'replicates'");
     if (has_value) r.value = core::required_number(rj, "value", field) * f;
@@ -153,6 +160,7 @@ MeasurementData read_measurements(const std::string& path) {
     MeasurementRecord r;
     r.test = t.cell(row, "test");
     if (t.has_column("response")) r.response = t.cell(row, "response");
+    if (r.response.empty()) r.response = first_response(r.test);  // the value column's unit is that response's
     const std::string rname = r.response.empty() ? r.test : r.response;
     if (!value_unit.empty()) d.units[rname] = value_unit;
     const double f = value_unit.empty() ? 1 : core::display_unit_factor(value_unit, field + " value unit");
@@ -179,9 +187,10 @@ MeasurementData read_measurements(const std::string& path) {
 json to_json(const MeasurementData& d) {
   json j{{"schema", measurements_schema}, {"units", d.units}, {"records", json::array()}};
   for (const auto& r : d.records) {
-    const double f = per_si(d, r.response.empty() ? r.test : r.response);
+    const std::string unit_key = value_unit_key(d, r, "records");
+    const double f = per_si(d, unit_key);
     json rj{{"test", r.test}, {"conditions", json::object()}};
-    if (!r.response.empty()) rj["response"] = r.response;
+    if (unit_key != r.test) rj["response"] = unit_key;
     for (const auto& [k, v] : r.conditions) rj["conditions"][k] = v * per_si(d, k);
     if (r.replicates.empty()) rj["value"] = r.value * f;
     else {
