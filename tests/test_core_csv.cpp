@@ -29,3 +29,12 @@ TEST_CASE("CSV: comments, numbers, and errors that name the cell") {
   const auto nan = parse("y\nnan\n");
   CHECK_THROWS_AS(nan.numeric_column("y"), InputError);
 }
+
+TEST_CASE("CSV: a spreadsheet's byte-order mark and quoted fields are read as the names and values they hold") {
+  const auto t = parse("\xEF\xBB\xBF" "B,\"C, mm\",\"say \"\"hi\"\"\"\n1,\"2.5\",x\n");
+  CHECK(t.header() == std::vector<std::string>{"B", "C, mm", "say \"hi\""});
+  CHECK(t.has_column("B"));
+  CHECK(t.number(0, "C, mm") == 2.5);
+  CHECK(t.cell(0, "say \"hi\"") == "x");
+  CHECK_THROWS_WITH_AS(parse("A,\"B\n1,2\n"), doctest::Contains("data.csv line 1: a quoted field is not closed"), InputError);
+}

@@ -19,12 +19,30 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
-std::vector<std::string> split(const std::string& line) {
+// Fields of one line, RFC 4180 quoting: a field in double quotes may hold commas, and "" is a quote.
+std::vector<std::string> split(const std::string& line, const std::string& where) {
   std::vector<std::string> out;
   std::string field;
-  std::istringstream ss(line);
-  while (std::getline(ss, field, ',')) out.push_back(trim(field));
-  if (!line.empty() && line.back() == ',') out.emplace_back();
+  bool quoted = false, was_quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') field += '"', ++i;
+      else if (c == '"') quoted = false;
+      else field += c;
+    } else if (c == '"' && trim(field).empty()) {
+      quoted = was_quoted = true;
+      field.clear();
+    } else if (c == ',') {
+      out.push_back(was_quoted ? field : trim(field));
+      field.clear();
+      was_quoted = false;
+    } else {
+      field += c;
+    }
+  }
+  if (quoted) throw InputError(where, "a quoted field is not closed");
+  out.push_back(was_quoted ? field : trim(field));
   return out;
 }
 }  // namespace
@@ -45,9 +63,10 @@ CsvTable CsvTable::parse(std::istream& in, const std::string& source) {
   std::size_t line_no = 0;
   while (std::getline(in, line)) {
     ++line_no;
+    if (line_no == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // a UTF-8 byte-order mark (spreadsheet export)
     const std::string trimmed = trim(line);
     if (trimmed.empty() || trimmed[0] == '#') continue;
-    auto fields = split(trimmed);
+    auto fields = split(trimmed, fmt::format("{} line {}", source, line_no));
     if (t.header_.empty()) {
       for (std::size_t i = 0; i < fields.size(); ++i) {
         if (fields[i].empty())
