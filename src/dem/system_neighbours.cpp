@@ -1,0 +1,483 @@
+// System's neighbour list: periodic images, the cell grid, the Verlet list, renumbering, cross lines.
+#include "demcal/dem/system.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <exception>
+#include <fmt/format.h>
+#include <limits>
+#include <numeric>
+#include <type_traits>
+#include <omp.h>
+
+#include "demcal/core/error.hpp"
+#include "system_internal.hpp"
+
+namespace demcal::dem {
+
+using core::InputError;
+using detail::jkr_length_of;
+using detail::parallel_threshold;
+using detail::thread_count;
+
+namespace {
+// The image code of periodic shifts s ∈ {−1, 0, 1}³ (System::image_shift turns it back into a vector).
+std::uint8_t image_code(const int s[3]) {
+  return static_cast<std::uint8_t>((s[0] + 1) + 3 * (s[1] + 1) + 9 * (s[2] + 1));
+}
+}  // namespace
+
+void System::renumber_slots(const std::vector<std::uint32_t>& order) {
+  const std::size_t n = order.size();
+  ++reorders_;
+  std::vector<std::uint32_t> new_of(n);
+  for (std::size_t k = 0; k < n; ++k) new_of[order[k]] = static_cast<std::uint32_t>(k);
+  // Per-particle arrays hold `stride` entries a particle (per wall or mesh); lazily sized ones of
+  // another size are recomputed on use and left alone.
+  auto permute = [&](auto& v, std::size_t stride) {
+    if (stride == 0 || v.size() != n * stride) return;
+    std::remove_reference_t<decltype(v)> out(v.size());
+    for (std::size_t k = 0; k < n; ++k)
+      for (std::size_t c = 0; c < stride; ++c) out[k * stride + c] = std::move(v[order[k] * stride + c]);
+    v.swap(out);
+  };
+  const std::size_t nw = walls_.size(), nm = meshes_.size();
+  permute(x_, 1), permute(v_, 1), permute(w_, 1), permute(f_, 1), permute(t_, 1), permute(x_build_, 1);
+  permute(external_f_, 1), permute(radius_, 1), permute(mass_, 1), permute(inv_mass_, 1);
+  permute(inv_inertia_, 1), permute(material_, 1), permute(fixed_, 1), permute(group_of_, 1);
+  permute(body_of_, 1), permute(body_offset_, 1), permute(mesh_hist_, 1), permute(id_of_, 1), permute(group_ref_, 1);
+  permute(wall_hist_, nw), permute(wall_slot_, nw), permute(wall_active_, nw), permute(wall_jkr_len_, nw);
+  permute(mesh_slot_, nm), permute(mesh_jkr_len_, nm);
+  for (std::size_t k = 0; k < n; ++k) slot_of_[id_of_[k]] = static_cast<std::uint32_t>(k);
+  for (Body& b : bodies_) b.first = new_of[b.first];  // members stay contiguous and in order
+  for (KinematicGroup& g : groups_) {
+    for (std::uint32_t& m : g.members) m = new_of[m];
+    g.near.clear();  // chosen anew by the build that follows
+  }
+
+  // The old pair list in the new numbering, as far as the build that follows reads it to carry the
+  // contact histories over: rows by the smaller slot, sorted by the other end (row_start_, pair_j_),
+  // with pair_active_ and the histories. A pair whose ends swap sees δ_t and the type C spring from
+  // the other side: both change sign. The rest of the list is rebuilt from scratch and is cleared.
+  const std::size_t np = pair_j_.size();
+  auto low_end = [&](std::uint32_t p) { return std::min(new_of[pair_i_[p]], new_of[pair_j_[p]]); };
+  auto high_end = [&](std::uint32_t p) { return std::max(new_of[pair_i_[p]], new_of[pair_j_[p]]); };
+  std::vector<std::uint32_t> start(n + 1, 0), from(np), pj(np);
+  for (std::uint32_t p = 0; p < np; ++p) ++start[low_end(p) + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::uint32_t p = 0; p < np; ++p) from[fill[low_end(p)]++] = p;
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    std::sort(from.begin() + start[i], from.begin() + start[i + 1],
+              [&](std::uint32_t p, std::uint32_t q) { return high_end(p) < high_end(q); });
+  for (std::size_t q = 0; q < np; ++q) pj[q] = high_end(from[q]);
+  auto gather = [&](auto& v) {
+    if (v.size() != np) return;
+    std::remove_reference_t<decltype(v)> out(np);
+    for (std::size_t q = 0; q < np; ++q) out[q] = std::move(v[from[q]]);
+    v.swap(out);
+  };
+  std::vector<char> flip(np);
+  for (std::uint32_t p = 0; p < np; ++p) flip[p] = new_of[pair_i_[p]] > new_of[pair_j_[p]];
+  gather(pair_hist_), gather(pair_spring_), gather(pair_active_), gather(flip);
+  for (std::size_t q = 0; q < np; ++q) {
+    if (!flip[q]) continue;
+    if (q < pair_hist_.size()) {
+      pair_hist_[q].tangential = -pair_hist_[q].tangential;
+      pair_hist_[q].rolling = -pair_hist_[q].rolling;
+    }
+    if (q < pair_spring_.size()) pair_spring_[q] = -pair_spring_[q];
+  }
+  pair_j_.swap(pj);
+  row_start_.swap(start);
+  pair_i_.clear(), pair_shift_.clear(), pair_cut2_.clear(), pair_jkr_len_.clear(), pair_slot_.clear();
+}
+
+void System::place_cross_lines(std::size_t n_shares) {
+  const std::size_t n_pairs = pair_j_.size();
+  std::vector<std::uint32_t> share_of(x_.size(), 0);
+  for (std::size_t s = 0; s < n_shares; ++s)
+    for (std::size_t r = force_share_[s]; r < force_share_[s + 1]; ++r) share_of[force_rows_[r]] = static_cast<std::uint32_t>(s);
+  tr_line_.assign(tr_pair_.begin(), tr_pair_.end());
+  cross_lines_.clear();
+  auto next = static_cast<std::uint32_t>(n_pairs);
+  for (const std::uint32_t i : force_rows_)
+    for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q) {
+      const std::uint32_t p = tr_pair_[q];
+      if (share_of[pair_i_[p]] == share_of[i]) continue;
+      tr_line_[q] = next;
+      cross_lines_.push_back(CrossLine{p, next++});
+    }
+  std::sort(cross_lines_.begin(), cross_lines_.end(), [](const CrossLine& a, const CrossLine& b) { return a.pair < b.pair; });
+}
+
+void System::rebuild_neighbours() {
+  const std::size_t n = x_.size();
+  ++rebuilds_;
+  sync_groups();
+  // Into the periodic box: a free sphere by its centre, a clump by its centre of mass with all its
+  // members, a kinematic group by its pose's origin with all its members (they then may lie outside
+  // the box by up to the clump's or group's size). They are binned by
+  // their wrapped image, member_wrap periods away, and their pairs' image shifts count it.
+  std::vector<std::array<std::int8_t, 3>> member_wrap;
+  for (int a = 0; a < 3; ++a) {
+    if (!periodic_[a]) continue;
+    const double len = box_hi_[a] - box_lo_[a];
+    auto periods = [&](double x) { return std::floor((x - box_lo_[a]) / len); };
+    for (std::size_t i = 0; i < n; ++i)
+      if (body_of_[i] < 0 && group_of_[i] < 0) x_[i][a] -= len * periods(x_[i][a]);
+    for (Body& b : bodies_) {
+      const double shift = -len * periods(b.x[a]);
+      if (shift == 0.0) continue;
+      b.x[a] += shift;
+      for (std::uint32_t k = b.first; k < b.first + b.count; ++k) x_[k][a] += shift;
+    }
+    for (KinematicGroup& g : groups_) {  // a kinematic group likewise, by its pose's origin
+      const double shift = -len * periods(g.origin[a]);
+      if (shift == 0.0) continue;
+      g.origin[a] += shift;
+      g.pivot[a] += shift;
+      for (std::uint32_t k : g.members) x_[k][a] += shift;
+    }
+    if (bodies_.empty() && groups_.empty()) continue;
+    member_wrap.resize(n, {0, 0, 0});
+    auto count_periods = [&](std::uint32_t k, const char* kind, std::size_t index) {
+      const double m = periods(x_[k][a]);
+      if (std::abs(m) > 1.0)
+        throw InputError("periodic", fmt::format("axis {}: the period {} m is too short for {} {} (a member lies more "
+                                                 "than a period outside the box)", a, len, kind, index));
+      member_wrap[k][a] = static_cast<std::int8_t>(m);
+    };
+    for (std::size_t c = 0; c < bodies_.size(); ++c)
+      for (std::uint32_t k = bodies_[c].first; k < bodies_[c].first + bodies_[c].count; ++k) count_periods(k, "clump", c);
+    for (std::size_t q = 0; q < groups_.size(); ++q)
+      for (std::uint32_t k : groups_[q].members) count_periods(k, "kinematic group", q);
+  }
+  // The position particle i is binned by (its image in the box).
+  auto binned = [&](std::size_t i) {
+    Vec3 p = x_[i];
+    if (!member_wrap.empty())
+      for (int a = 0; a < 3; ++a) p[a] -= member_wrap[i][a] * (box_hi_[a] - box_lo_[a]);
+    return p;
+  };
+  double rmax = 0.0;
+  for (double r : radius_) rmax = std::max(rmax, r);
+  skin_ = options_.skin_fraction * rmax;
+  const double gap_max = table_.max_jkr_gap_coefficient() * std::cbrt(rmax);
+  const double cutoff = 2.0 * rmax + gap_max + skin_;
+
+  Vec3 lo, hi;
+  std::array<int, 3> nc{1, 1, 1};
+  Vec3 cell;
+  for (int a = 0; a < 3; ++a) {
+    if (periodic_[a]) {
+      lo[a] = box_lo_[a];
+      hi[a] = box_hi_[a];
+    } else {
+      lo[a] = std::numeric_limits<double>::infinity();
+      hi[a] = -lo[a];
+      for (const Vec3& p : x_) {
+        lo[a] = std::min(lo[a], p[a]);
+        hi[a] = std::max(hi[a], p[a]);
+      }
+      if (n == 0) lo[a] = hi[a] = 0.0;
+    }
+    const double len = hi[a] - lo[a];
+    nc[a] = std::max(1, static_cast<int>(std::min(len / cutoff, 1e5)));
+    if (periodic_[a] && nc[a] < 3)
+      throw InputError("periodic",
+                       fmt::format("axis {}: the period {} m must be at least 3 interaction ranges ({} m)",
+                                   a, len, 3.0 * cutoff));
+    cell[a] = len > 0.0 ? len / nc[a] : 1.0;
+  }
+  auto cell_coord = [&](const Vec3& p, int a) {
+    return std::clamp(static_cast<int>((p[a] - lo[a]) / cell[a]), 0, nc[a] - 1);
+  };
+  const std::size_t ncell = static_cast<std::size_t>(nc[0]) * nc[1] * nc[2];
+  // Cell index order: axis ax[0] fastest, ax[2] slowest. In cell order the threads' shares are
+  // slabs across the slowest axis, so that axis is the one whose cross-section (twice it if
+  // periodic: a slab then has two faces with the other share) holds the fewest cells: fewer pairs
+  // span two threads' particles. A 25 × 25 × 8-cell bed periodic in x and y is cut along y (x ties;
+  // 2 × 200 cells) rather than z (625); a heap on a floor, taller than wide, is still cut along z.
+  std::array<int, 3> ax{0, 1, 2};
+  {
+    auto faces = [&](int a) {
+      return static_cast<double>(ncell) / nc[a] * (periodic_[a] ? 2.0 : 1.0);
+    };
+    int slow = 2;
+    for (int a : {1, 0})
+      if (faces(a) < faces(slow)) slow = a;
+    const int o1 = (slow + 1) % 3, o2 = (slow + 2) % 3;
+    // The smaller of the other two fastest: a cell's neighbours then sit fewer cells away.
+    ax = nc[o1] <= nc[o2] ? std::array<int, 3>{o1, o2, slow} : std::array<int, 3>{o2, o1, slow};
+  }
+  const std::size_t stride1 = static_cast<std::size_t>(nc[ax[0]]), stride2 = stride1 * nc[ax[1]];
+  auto cell_index = [&](const int* c) {
+    return static_cast<std::size_t>(c[ax[0]]) + stride1 * c[ax[1]] + stride2 * c[ax[2]];
+  };
+  // visit(cell index, s) for each of the 27 cells around cell c0 (fewer at a non-periodic edge),
+  // s the periodic shift of that cell's image per axis.
+  auto for_each_neighbour_cell = [&](std::uint32_t c0, auto&& visit) {
+    int ci[3];
+    ci[ax[0]] = static_cast<int>(c0 % stride1);
+    ci[ax[1]] = static_cast<int>((c0 / stride1) % nc[ax[1]]);
+    ci[ax[2]] = static_cast<int>(c0 / stride2);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int d[3] = {dx, dy, dz};
+          int c[3], s[3];
+          bool skip = false;
+          for (int a = 0; a < 3 && !skip; ++a) {
+            c[a] = ci[a] + d[a];
+            s[a] = 0;
+            if (c[a] >= 0 && c[a] < nc[a]) continue;
+            if (!periodic_[a]) skip = true;
+            s[a] = c[a] < 0 ? -1 : 1;
+            c[a] -= s[a] * nc[a];
+          }
+          if (!skip) visit(cell_index(c), s);
+        }
+  };
+  std::vector<std::uint32_t> cell_of(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 p = binned(i);
+    const int c[3] = {cell_coord(p, 0), cell_coord(p, 1), cell_coord(p, 2)};
+    cell_of[i] = static_cast<std::uint32_t>(cell_index(c));
+  }
+  // Two cell lists: every particle, and those in no kinematic group. A group member's row needs only
+  // partners outside groups, so a glued bed's rows scan the few moving bodies, not the bed. The
+  // arrays are kept between rebuilds: an apparatus-sized grid has 10⁵–10⁶ cells, and allocating
+  // them anew at every rebuild (every ~15 steps of a pour) cost most of the step in page faults.
+  auto bin = [&](CellList& c, bool free_only) {
+    c.start.assign(ncell + 1, 0);
+    for (std::size_t i = 0; i < n; ++i)
+      if (!free_only || group_of_[i] < 0) ++c.start[cell_of[i] + 1];
+    std::partial_sum(c.start.begin(), c.start.end(), c.start.begin());
+    c.list.resize(c.start.back());
+    // Fill each cell from its end: start[cell + 1] counts down to start[cell], so no copy is needed.
+    for (std::size_t i = n; i-- > 0;)
+      if (!free_only || group_of_[i] < 0) c.list[--c.start[cell_of[i] + 1]] = static_cast<std::uint32_t>(i);
+    // Now start[cell + 1] holds the cell's own first index; shift back so start[cell] does.
+    std::copy(c.start.begin() + 1, c.start.end(), c.start.begin());
+    c.start[ncell] = static_cast<std::uint32_t>(c.list.size());
+  };
+  if (options_.reorder_interval > 0 && n >= options_.reorder_min_particles && rebuilds_ >= next_reorder_rebuild_) {
+    next_reorder_rebuild_ = rebuilds_ + static_cast<std::size_t>(options_.reorder_interval);
+    // Cell order (ax[0] fastest), a clump at the cell of the first of its members met in that order.
+    bin(all_cells_, false);
+    std::vector<std::uint32_t> order;
+    order.reserve(n);
+    std::vector<char> placed(bodies_.size(), 0);
+    for (const std::uint32_t i : all_cells_.list) {
+      const long b = body_of_[i];
+      if (b < 0) {
+        order.push_back(i);
+      } else if (!placed[b]) {
+        placed[b] = 1;
+        for (std::uint32_t k = bodies_[b].first; k < bodies_[b].first + bodies_[b].count; ++k) order.push_back(k);
+      }
+    }
+    bool identity = true;
+    for (std::size_t k = 0; k < n && identity; ++k) identity = order[k] == k;
+    if (!identity) {
+      renumber_slots(order);
+      if (!member_wrap.empty()) {
+        std::vector<std::array<std::int8_t, 3>> moved(n);
+        for (std::size_t k = 0; k < n; ++k) moved[k] = member_wrap[order[k]];
+        member_wrap.swap(moved);
+      }
+      for (std::size_t k = 0; k < n; ++k) {
+        const std::uint32_t c = cell_of[order[k]];
+        order[k] = c;  // reuse: the cells in the new slot order
+      }
+      cell_of.swap(order);
+    }
+  }
+  bin(all_cells_, false);
+  if (!groups_.empty()) bin(free_cells_, true);
+  const CellList& all_cells = all_cells_;
+  const CellList& free_cells = groups_.empty() ? all_cells_ : free_cells_;
+  // Cells with a particle outside every group in or next to them: a group member anywhere else has
+  // no partner, and its row is not scanned (a glued bed of 10⁵–10⁶ spheres under one seed would
+  // otherwise scan 27 cells per sphere at every build).
+  if (!groups_.empty()) {
+    near_free_.assign(ncell, 0);
+    for (std::size_t i = 0; i < n; ++i)
+      if (group_of_[i] < 0) for_each_neighbour_cell(cell_of[i], [&](std::size_t cc, const int*) { near_free_[cc] = 1; });
+  }
+
+  // New list; history carried over by merging sorted rows of the old list. Row i's pairs depend
+  // only on the positions and the old list, so the threads search contiguous shares of rows into
+  // buffers of their own, joined in row order: the same list for any thread count. (Serial, the
+  // search was a fifth of a cohesive pour's time on the first thread, with the second waiting.)
+  struct ShareBuffers {
+    std::vector<std::uint32_t> pj, ps;
+    std::vector<double> pc, pl;
+    std::vector<ContactHistory> ph;
+    std::vector<Vec3> psp;
+    std::vector<char> pa;
+    std::exception_ptr failure;
+  };
+  const bool plain = plain_pairs_;
+  const int nt = thread_count(options_);
+  const bool parallel = n >= parallel_threshold && nt > 1;
+  const std::size_t n_shares = parallel ? static_cast<std::size_t>(nt) : 1;
+  std::vector<ShareBuffers> shares(n_shares);
+  std::vector<std::uint32_t> row_start(n + 1, 0);  // row lengths first, offsets after the join
+  const std::size_t n_old = row_start_.empty() ? 0 : row_start_.size() - 1;
+  auto search_share = [&](std::size_t share) {
+    ShareBuffers& b = shares[share];
+    try {
+      const std::size_t i0 = share * n / n_shares, i1 = (share + 1) * n / n_shares;
+      b.pj.reserve(pair_j_.size() / n_shares + (i1 - i0));
+      std::vector<std::pair<std::uint32_t, std::uint8_t>> row;
+      for (std::size_t i = i0; i < i1; ++i) {
+        if (group_of_[i] >= 0 && !near_free_[cell_of[i]]) continue;
+        row.clear();
+        const CellList& cells = group_of_[i] >= 0 ? free_cells : all_cells;
+        for_each_neighbour_cell(cell_of[i], [&](std::size_t cc, const int* s) {
+          const std::uint8_t code = image_code(s);
+          const Vec3 shift = image_shift(code);
+          for (std::uint32_t q = cells.start[cc]; q < cells.start[cc + 1]; ++q) {
+            const std::uint32_t j = cells.list[q];
+            if (j <= i) continue;
+            if (body_of_[i] >= 0 && body_of_[i] == body_of_[j]) continue;
+            const double rij = radius_[i] + radius_[j];
+            // R_i + R_j + gap_max + skin bounds every pair's range (R* ≤ R_max), so the JKR
+            // length (a cube root) is computed only for candidates within it.
+            const double bound = rij + gap_max + skin_;
+            // The pair's vector: x_i − x_j − (s + w_i − w_j)·period, members wrapped w periods.
+            std::uint8_t code_ij = code;
+            Vec3 shift_ij = shift;
+            if (!member_wrap.empty()) {
+              int t[3];
+              for (int a = 0; a < 3; ++a) t[a] = s[a] + member_wrap[i][a] - member_wrap[j][a];
+              if (std::abs(t[0]) > 1 || std::abs(t[1]) > 1 || std::abs(t[2]) > 1)
+                throw InputError("periodic", fmt::format("the period is too short for the clumps: particles {} and {} "
+                                                         "meet more than one period apart", id_of_[i], id_of_[j]));
+              code_ij = image_code(t);
+              shift_ij = image_shift(code_ij);
+            }
+            const double d2 = (x_[i] - x_[j] - shift_ij).squaredNorm();
+            if (!(d2 < bound * bound)) continue;
+            const PairConstants& k = table_.pair(material_[i], material_[j]);
+            const double gap = -jkr::scaled_gap_min * jkr_length_of(k, effective_radius(radius_[i], radius_[j]));
+            const double cut = rij + gap + skin_;
+            if (d2 < cut * cut) row.emplace_back(j, code_ij);
+          }
+        });
+        std::sort(row.begin(), row.end());
+        std::size_t q_old = i < n_old ? row_start_[i] : 0, q_end = i < n_old ? row_start_[i + 1] : 0;
+        for (const auto& [j, code] : row) {
+          b.pj.push_back(j);
+          b.ps.push_back(code);
+          while (q_old < q_end && pair_j_[q_old] < j) ++q_old;
+          const bool kept = q_old < q_end && pair_j_[q_old] == j;
+          if (plain) {  // the plain kernel's contact range is R_i + R_j and its history the spring alone
+            b.psp.push_back(kept ? pair_spring_[q_old] : Vec3::Zero());
+            continue;
+          }
+          b.pa.push_back(kept ? pair_active_[q_old] : 0);
+          const PairConstants& k = table_.pair(material_[i], material_[j]);
+          const double len = jkr_length_of(k, effective_radius(radius_[i], radius_[j]));
+          const double cut = radius_[i] + radius_[j] - jkr::scaled_gap_min * len;
+          b.pc.push_back(cut * cut);
+          b.pl.push_back(len);
+          b.ph.push_back(kept ? pair_hist_[q_old] : ContactHistory{});
+        }
+        row_start[i + 1] = static_cast<std::uint32_t>(row.size());
+      }
+    } catch (...) {  // an exception must not leave an OpenMP region; rethrown after it
+      b.failure = std::current_exception();
+    }
+  };
+  if (parallel) {
+#pragma omp parallel for num_threads(nt) schedule(static, 1)
+    for (std::size_t share = 0; share < n_shares; ++share) search_share(share);
+  } else {
+    search_share(0);
+  }
+  for (const ShareBuffers& b : shares)
+    if (b.failure) std::rethrow_exception(b.failure);
+  std::partial_sum(row_start.begin(), row_start.end(), row_start.begin());
+  const std::size_t n_pairs = row_start[n];
+  std::vector<std::uint32_t> pi(n_pairs), pj(n_pairs), ps(n_pairs);
+  std::vector<double> pc(plain ? 0 : n_pairs), pl(plain ? 0 : n_pairs);
+  std::vector<ContactHistory> ph(plain ? 0 : n_pairs);
+  std::vector<Vec3> psp(plain ? n_pairs : 0);
+  std::vector<char> pa(plain ? 0 : n_pairs);
+  auto join_share = [&](std::size_t share) {
+    const ShareBuffers& b = shares[share];
+    const std::size_t i0 = share * n / n_shares, i1 = (share + 1) * n / n_shares, at = row_start[i0];
+    for (std::size_t i = i0; i < i1; ++i)
+      std::fill(pi.begin() + row_start[i], pi.begin() + row_start[i + 1], static_cast<std::uint32_t>(i));
+    std::copy(b.pj.begin(), b.pj.end(), pj.begin() + at);
+    std::copy(b.ps.begin(), b.ps.end(), ps.begin() + at);
+    std::copy(b.psp.begin(), b.psp.end(), psp.begin() + at);
+    std::copy(b.pa.begin(), b.pa.end(), pa.begin() + at);
+    std::copy(b.pc.begin(), b.pc.end(), pc.begin() + at);
+    std::copy(b.pl.begin(), b.pl.end(), pl.begin() + at);
+    std::copy(b.ph.begin(), b.ph.end(), ph.begin() + at);
+  };
+  if (parallel) {
+#pragma omp parallel for num_threads(nt) schedule(static, 1)
+    for (std::size_t share = 0; share < n_shares; ++share) join_share(share);
+  } else {
+    join_share(0);
+  }
+  row_start_ = std::move(row_start);
+  pair_i_ = std::move(pi);
+  pair_j_ = std::move(pj);
+  pair_shift_ = std::move(ps);
+  pair_cut2_ = std::move(pc);
+  pair_jkr_len_ = std::move(pl);
+  pair_hist_ = std::move(ph);
+  pair_spring_ = std::move(psp);
+  pair_active_ = std::move(pa);
+  // The general law's j sides and activity; the plain kernel writes every pair's result anew instead.
+  pair_slot_.assign(plain ? 0 : pair_i_.size(), PairSlot{Vec3::Zero(), Vec3::Zero()});
+
+  tr_start_.assign(n + 1, 0);
+  for (std::uint32_t j : pair_j_) ++tr_start_[j + 1];
+  std::partial_sum(tr_start_.begin(), tr_start_.end(), tr_start_.begin());
+  tr_pair_.resize(pair_j_.size());
+  {
+    std::vector<std::uint32_t> fill(tr_start_.begin(), tr_start_.end() - 1);
+    for (std::size_t p = 0; p < pair_j_.size(); ++p) tr_pair_[fill[pair_j_[p]]++] = static_cast<std::uint32_t>(p);
+  }
+  moving_.clear();
+  force_rows_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto i32 = static_cast<std::uint32_t>(i);
+    if (!fixed_[i] || (group_of_[i] < 0 && v_[i].squaredNorm() > 0.0)) moving_.push_back(i32);
+    if (group_of_[i] < 0 || row_start_[i + 1] > row_start_[i] || tr_start_[i + 1] > tr_start_[i]) {
+      force_rows_.push_back(i32);
+    } else {
+      f_[i].setZero();
+      t_[i].setZero();
+    }
+  }
+  for (KinematicGroup& g : groups_) {
+    g.near.clear();
+    g.origin_built = g.origin;
+    g.turned_built = g.turned;
+  }
+  for (const std::uint32_t i : force_rows_)
+    if (group_of_[i] >= 0) groups_[group_of_[i]].near.push_back(i);
+  force_share_.clear();
+  // The plain kernel's (R, 1/m) per particle, in the order just built (every change of a radius or
+  // a mass comes with a rebuild: add_sphere and add_clump invalidate the list).
+  if (plain_pairs_) {
+    radius_inv_mass_.resize(2 * n);
+    for (std::size_t i = 0; i < n; ++i) radius_inv_mass_[2 * i] = radius_[i], radius_inv_mass_[2 * i + 1] = inv_mass_[i];
+  }
+  x_build_ = x_;
+  list_valid_ = true;
+}
+
+}  // namespace demcal::dem
