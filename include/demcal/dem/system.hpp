@@ -14,6 +14,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "demcal/core/spin_barrier.hpp"
@@ -366,6 +367,26 @@ private:
   };
   CellList all_cells_, free_cells_;  // scratch of rebuild_neighbours, kept for its capacity
   std::vector<char> near_free_;      // per cell: a particle outside every group in or next to it
+  // The stages of rebuild_neighbours (system_neighbours.cpp), in the order it runs them.
+  struct NeighbourBuild;  // the build's cell grid and per-particle scratch
+  struct PairRows;        // the new pairs of one thread's share of rows, or the joined list
+  using RowCandidates = std::vector<std::pair<std::uint32_t, std::uint8_t>>;  // a row's (j, image code)
+  void wrap_into_periodic_box(NeighbourBuild& nb);
+  void lay_out_cell_grid(NeighbourBuild& nb);
+  void order_cell_axes(NeighbourBuild& nb) const;
+  void assign_cells(NeighbourBuild& nb) const;
+  void renumber_in_cell_order(NeighbourBuild& nb);
+  void bin_into_cells(const NeighbourBuild& nb, CellList& c, bool free_only) const;
+  void mark_cells_near_free(const NeighbourBuild& nb);
+  void build_pair_list(const NeighbourBuild& nb);
+  void search_pair_share(const NeighbourBuild& nb, std::size_t share, std::size_t n_shares, PairRows& b,
+                         std::vector<std::uint32_t>& row_lengths) const;
+  void collect_row_candidates(const NeighbourBuild& nb, std::size_t i, RowCandidates& row) const;
+  void append_row_pairs(std::size_t i, const RowCandidates& row, std::size_t n_old, PairRows& b) const;
+  static void join_pair_share(std::size_t n, std::size_t share, std::size_t n_shares, const PairRows& b,
+                              const std::vector<std::uint32_t>& row_start, PairRows& list);
+  void build_transpose();
+  void choose_moving_and_force_rows();
 
   // Clumps: member offsets in the body frame; body_of_ is −1 for free spheres.
   std::vector<Body> bodies_;
