@@ -207,7 +207,79 @@ void System::add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& worst, s
   }
 }
 
+// What one call of compute_forces hands to its passes, inside or outside the parallel region.
+struct System::ForcePass {
+  const FlatKickArrays& kick;
+  const PlainPairInputs& plain_in;
+  const std::array<Vec3, 27>& shifts;  // image_shift of every image code
+  const double* pair_lines;            // pair_out_ as doubles, 8 a line
+  double dt;
+  std::size_t nw, nm, n_rows, n_shares;
+  bool parallel, plain, closing_kick, opening_kick;
+};
+
 bool System::compute_forces(bool closing_kick, bool opening_kick) {
+  const std::size_t n = x_.size(), nw = walls_.size(), nm = meshes_.size();
+  prepare_wall_and_mesh_contacts();
+  std::array<Vec3, 27> shifts;
+  for (int c = 0; c < 27; ++c) shifts[c] = image_shift(static_cast<std::uint8_t>(c));
+  const double dt = dt_;
+  const int nt = thread_count(options_);
+  // Plain Hertz–Mindlin between particles (no JKR, e(v) or rolling in any pair, plain_pairs_): a
+  // first pass evaluates every pair on its own, vectorised across pairs (plain_hertz_pairs), and the
+  // row passes below only sum its results. Walls and meshes keep the general law (a few % of the
+  // contacts).
+  const bool plain = plain_pairs_;
+  const std::size_t n_rows = force_rows_.size();
+  const std::size_t n_pairs = pair_j_.size();
+  const bool parallel = n_rows >= parallel_threshold && nt > 1;
+  const std::size_t n_shares = parallel ? static_cast<std::size_t>(nt) : 1;
+  if (force_share_.size() != n_shares + 1) split_force_rows(n_shares);
+  // The plain kernel's results: a line per pair, then the copies of the cross lines.
+  if (plain) pair_out_.resize(n_pairs + cross_lines_.size()), pair_spring_next_.resize(n_pairs);
+  alignas(32) std::array<double, 4 * 27> shift_quads;  // the shifts as the pair blocks load them
+  if (plain)
+    for (int c = 0; c < 27; ++c)
+      for (int a = 0; a < 4; ++a) shift_quads[4 * c + a] = a < 3 ? shifts[c][a] : 0.0;
+  const PlainPairInputs plain_in{{pair_i_.data(), pair_j_.data(), pair_shift_.data(), shift_quads.data(),
+                                  flat(x_), flat(v_), flat(w_), radius_inv_mass_.data()},
+                                 material_.data(), &table_.pair(0, 0), table_.size(), dt,
+                                 flat(pair_spring_), flat(pair_spring_next_), flat(pair_out_)};
+  reset_force_chunks(n_shares);
+  // The kernel stores and add_pair_result reads the line by offset: (F, δ) at 0, n × F_t at 4.
+  static_assert(offsetof(PlainPairResult, overlap) == 3 * sizeof(double) &&
+                offsetof(PlainPairResult, moment) == 4 * sizeof(double) && sizeof(PlainPairResult) == 8 * sizeof(double));
+  const double* pair_lines = flat(pair_out_);
+  // The closing kick runs over each chunk of rows, which are then particles (every particle has a
+  // row and force_rows_ is 0, 1, …, n − 1), right after its last sums: the thread kicks the
+  // particles whose forces it has just made, while the rows of the others read only pair results
+  // (the plain kernel's, or the general law's pair slots in pass 2) and their own particles.
+  if (closing_kick && !(n_rows == n && moving_.size() == n && bodies_.empty()))
+    throw std::logic_error("compute_forces: the fused closing kick needs every particle a moving free sphere");
+  if (opening_kick && !closing_kick) throw std::logic_error("compute_forces: the fused opening kick comes with the closing one");
+  const FlatKickArrays kick = flat_kick_arrays();
+  drift_slots_.resize(n_shares);
+  const ForcePass pass{kick, plain_in, shifts, pair_lines, dt, nw, nm, n_rows, n_shares,
+                       parallel, plain, closing_kick, opening_kick};
+  double worst = 0.0, probe = 0.0;
+  std::size_t count = 0;
+  if (parallel) {
+#pragma omp parallel num_threads(nt) reduction(max : worst, probe) reduction(+ : count)
+    run_force_passes(pass, worst, count, probe);
+  } else {
+    run_force_passes(pass, worst, count, probe);
+  }
+  if (opening_kick && !drift_within_skin(n_shares)) return false;
+  if (plain) std::swap(pair_spring_, pair_spring_next_);
+  worst_overlap_ratio_ = worst;
+  contact_count_ = count;
+  if (closing_kick) non_finite_ = !(probe == 0.0);
+  return true;
+}
+
+// The meshes' search grids (after a mesh moved or a larger sphere came), and the JKR lengths of
+// every particle with every wall and mesh (after particles, walls or meshes were added).
+void System::prepare_wall_and_mesh_contacts() {
   const std::size_t n = x_.size(), nw = walls_.size(), nm = meshes_.size();
   if (nm > 0 && mesh_reach_ < 0.0) prepare_meshes();
   if (mesh_jkr_len_.size() != n * nm) {
@@ -222,251 +294,246 @@ bool System::compute_forces(bool closing_kick, bool opening_kick) {
       for (std::size_t k = 0; k < nw; ++k)
         wall_jkr_len_[i * nw + k] = jkr_length_of(table_.pair(material_[i], walls_[k].material), radius_[i]);
   }
-  std::array<Vec3, 27> shifts;
-  for (int c = 0; c < 27; ++c) shifts[c] = image_shift(static_cast<std::uint8_t>(c));
-  const double dt = dt_;
-  const int nt = thread_count(options_);
-  // Plain Hertz–Mindlin between particles (no JKR, e(v) or rolling in any pair, plain_pairs_): a
-  // first pass evaluates every pair on its own, vectorised across pairs (plain_hertz_pairs), and the
-  // row passes below only sum its results. Walls and meshes keep the general law (a few % of the
-  // contacts).
-  const bool plain = plain_pairs_;
-  // Pass 1, by rows: particle i owns its row, so its side of every pair (and its walls) is
-  // summed without races; the general law puts the j side in the pair's slot, and pass 2 adds the
-  // j sides through the transpose list (the plain kernel's are all known before pass 1, which
-  // adds them itself). The order of every sum is fixed, and no pair's result
-  // depends on another's, so any thread count gives the same bits.
-  // The passes are orphaned work-sharing loops: a small system calls them outside any parallel
-  // region, because a one-thread OpenMP team still pays futex calls at every barrier (five per
-  // step, 20 µs: 50× the force work of a single falling seed).
+}
+
+// Every parallel loop over particles gives each thread one contiguous share (the same in every
+// loop: the force passes' shares force_share_, which the flat kicks use too), and the plain
+// kernel runs over the pairs of the same shares of rows, so that a thread reads the positions,
+// velocities, forces and pair results it wrote itself. (Chunks of 64 dealt in turn, tried to
+// spread a bed's floor contacts, made two threads slower than one in some runs: half of every
+// particle's neighbours then sat in lines the other core had just written.)
+// The shares are of equal work, not of equal rows: rows in cell order put a heap's dense bottom
+// on the first thread and its sparse top on the last (a funnel pour's second thread waited a
+// quarter of its time). A row weighs 2 + 4·(its pairs) + (its j sides), since a pair of its own
+// costs its force (the plain kernel's, 45 % of a plain bed's step against 34 % for all the row
+// sums in perf, or the general law's) and a j side only a sum. Each loop then runs its shares
+// with work stealing (core::StealingShares), which evens out what the weights miss and a vCPU
+// that is slower for a while: with fixed equal shares of pairs one thread's kernel took 65 %
+// longer than the other's (perf).
+void System::split_force_rows(std::size_t n_shares) {
+  const std::size_t n_rows = force_rows_.size();
+  auto weight = [&](std::size_t r) {
+    const std::size_t i = force_rows_[r];
+    return 2.0 + 4.0 * (row_start_[i + 1] - row_start_[i]) + (tr_start_[i + 1] - tr_start_[i]);
+  };
+  double total = 0.0;
+  for (std::size_t r = 0; r < n_rows; ++r) total += weight(r);
+  force_share_.assign(n_shares + 1, n_rows);
+  force_share_[0] = 0;
+  double sum = 0.0;
+  for (std::size_t r = 0, k = 1; r < n_rows && k < n_shares; ++r) {
+    sum += weight(r);
+    while (k < n_shares && sum >= total * static_cast<double>(k) / static_cast<double>(n_shares)) force_share_[k++] = r + 1;
+  }
+  if (plain_pairs_) place_cross_lines(n_shares);
+}
+
+// The plain kernel goes in chunks of 512 pairs (those of the row shares), rows in chunks of 128;
+// serial, each loop is one call over everything. Nothing is allocated here: a falling seed's step
+// costs a few µs, and shares built anew at every step made the rebound test 35–50 % slower.
+void System::reset_force_chunks(std::size_t n_shares) {
   const std::size_t n_rows = force_rows_.size();
   const std::size_t n_pairs = pair_j_.size();
-  // Every parallel loop over particles gives each thread one contiguous share (the same in every
-  // loop: the force passes' shares force_share_, which the flat kicks use too), and the plain
-  // kernel runs over the pairs of the same shares of rows, so that a thread reads the positions,
-  // velocities, forces and pair results it wrote itself. (Chunks of 64 dealt in turn, tried to
-  // spread a bed's floor contacts, made two threads slower than one in some runs: half of every
-  // particle's neighbours then sat in lines the other core had just written.)
-  // The shares are of equal work, not of equal rows: rows in cell order put a heap's dense bottom
-  // on the first thread and its sparse top on the last (a funnel pour's second thread waited a
-  // quarter of its time). A row weighs 2 + 4·(its pairs) + (its j sides), since a pair of its own
-  // costs its force (the plain kernel's, 45 % of a plain bed's step against 34 % for all the row
-  // sums in perf, or the general law's) and a j side only a sum. Each loop then runs its shares
-  // with work stealing (core::StealingShares), which evens out what the weights miss and a vCPU
-  // that is slower for a while: with fixed equal shares of pairs one thread's kernel took 65 %
-  // longer than the other's (perf).
-  const bool parallel = n_rows >= parallel_threshold && nt > 1;
-  const std::size_t n_shares = parallel ? static_cast<std::size_t>(nt) : 1;
-  if (force_share_.size() != n_shares + 1) {
-    auto weight = [&](std::size_t r) {
-      const std::size_t i = force_rows_[r];
-      return 2.0 + 4.0 * (row_start_[i + 1] - row_start_[i]) + (tr_start_[i + 1] - tr_start_[i]);
-    };
-    double total = 0.0;
-    for (std::size_t r = 0; r < n_rows; ++r) total += weight(r);
-    force_share_.assign(n_shares + 1, n_rows);
-    force_share_[0] = 0;
-    double sum = 0.0;
-    for (std::size_t r = 0, k = 1; r < n_rows && k < n_shares; ++r) {
-      sum += weight(r);
-      while (k < n_shares && sum >= total * static_cast<double>(k) / static_cast<double>(n_shares)) force_share_[k++] = r + 1;
-    }
-    if (plain) place_cross_lines(n_shares);
-  }
-  // The plain kernel's results: a line per pair, then the copies of the cross lines.
-  if (plain) pair_out_.resize(n_pairs + cross_lines_.size()), pair_spring_next_.resize(n_pairs);
-  alignas(32) std::array<double, 4 * 27> shift_quads;  // the shifts as the pair blocks load them
-  if (plain)
-    for (int c = 0; c < 27; ++c)
-      for (int a = 0; a < 4; ++a) shift_quads[4 * c + a] = a < 3 ? shifts[c][a] : 0.0;
-  const PlainPairInputs plain_in{{pair_i_.data(), pair_j_.data(), pair_shift_.data(), shift_quads.data(),
-                                  flat(x_), flat(v_), flat(w_), radius_inv_mass_.data()},
-                                 material_.data(), &table_.pair(0, 0), table_.size(), dt,
-                                 flat(pair_spring_), flat(pair_spring_next_), flat(pair_out_)};
-  // The plain kernel goes in chunks of 512 pairs (those of the row shares), rows in chunks of 128;
-  // serial, each loop is one call over everything. Nothing is allocated here: a falling seed's step
-  // costs a few µs, and shares built anew at every step made the rebound test 35–50 % slower.
   auto row_share = [&](std::size_t c) { return force_share_[c]; };
   row_chunks_.reset(n_shares, 128, row_share);
-  if (plain) {
+  if (plain_pairs_) {
     kernel_chunks_.reset(n_shares, 512, [&](std::size_t c) {
       return force_share_[c] < n_rows ? std::size_t{row_start_[force_rows_[force_share_[c]]]} : n_pairs;
     });
   } else {
     j_side_chunks_.reset(n_shares, 128, row_share);
   }
-  // The kernel stores and add_pair_result reads the line by offset: (F, δ) at 0, n × F_t at 4.
-  static_assert(offsetof(PlainPairResult, overlap) == 3 * sizeof(double) &&
-                offsetof(PlainPairResult, moment) == 4 * sizeof(double) && sizeof(PlainPairResult) == 8 * sizeof(double));
-  const double* pair_lines = flat(pair_out_);
-  // The closing kick runs over each chunk of rows, which are then particles (every particle has a
-  // row and force_rows_ is 0, 1, …, n − 1), right after its last sums: the thread kicks the
-  // particles whose forces it has just made, while the rows of the others read only pair results
-  // (the plain kernel's, or the general law's pair slots in pass 2) and their own particles.
-  if (closing_kick && !(n_rows == n && moving_.size() == n && bodies_.empty()))
-    throw std::logic_error("compute_forces: the fused closing kick needs every particle a moving free sphere");
-  if (opening_kick && !closing_kick) throw std::logic_error("compute_forces: the fused opening kick comes with the closing one");
-  const FlatKickArrays kick = flat_kick_arrays();
+}
+
+// Whether the list still holds after the fused opening kick: the largest drift of any share's
+// particles (drift_slots_), against the skin.
+bool System::drift_within_skin(std::size_t n_shares) const {
+  double max_disp2 = 0.0;
+  for (std::size_t s = 0; s < n_shares; ++s) max_disp2 = std::max(max_disp2, drift_slots_[s].max_disp2);
+  return list_holds_after(max_disp2);
+}
+
+// Pass 1, by rows: particle i owns its row, so its side of every pair (and its walls) is
+// summed without races; the general law puts the j side in the pair's slot, and pass 2 adds the
+// j sides through the transpose list (the plain kernel's are all known before pass 1, which
+// adds them itself). The order of every sum is fixed, and no pair's result
+// depends on another's, so any thread count gives the same bits.
+// The passes are orphaned work-sharing loops: a small system calls them outside any parallel
+// region, because a one-thread OpenMP team still pays futex calls at every barrier (five per
+// step, 20 µs: 50× the force work of a single falling seed). Every thread of the region calls
+// this once; worst, count and probe are its own (the region's reductions).
+void System::run_force_passes(const ForcePass& c, double& worst, std::size_t& count, double& probe) {
+  const std::size_t me = c.parallel ? static_cast<std::size_t>(omp_get_thread_num()) : 0;
+  const auto team = static_cast<std::uint32_t>(c.parallel ? omp_get_num_threads() : 1);
   // The opening kick goes over the same shares as the passes (rows are particles here), a share per
   // thread without stealing: a chunk taken by the other thread would have its lines read back by
   // its owner in the kernel straight after (two threads, 5,000 spheres: stealing made the step 3 %
   // slower over 6 alternated runs). Each share's largest drift goes to its slot, and every thread
   // decides from all slots, after the barrier, whether the list still holds.
-  drift_slots_.resize(n_shares);
-  auto list_holds = [&] {
-    double max_disp2 = 0.0;
-    for (std::size_t s = 0; s < n_shares; ++s) max_disp2 = std::max(max_disp2, drift_slots_[s].max_disp2);
-    return list_holds_after(max_disp2);
-  };
-  auto passes = [&](double& worst, std::size_t& count, double& probe) {
-    const std::size_t me = parallel ? static_cast<std::size_t>(omp_get_thread_num()) : 0;
-    const auto team = static_cast<std::uint32_t>(parallel ? omp_get_num_threads() : 1);
-    if (opening_kick) {
-      for (std::size_t s = me; s < n_shares; s += team)
-        drift_slots_[s].max_disp2 = flat_half_kicks<true>(kick, force_share_[s], force_share_[s + 1], dt);
-      pass_barrier_.arrive_and_wait(team);
-      if (!list_holds()) return;
-    }
-    if (plain) {
-      kernel_chunks_.run(me, [&](std::size_t p0, std::size_t p1) {
-        // One material: the pair constants are the same in every lane (no gathers for them).
-        if (table_.size() == 1) plain_hertz_pairs<true>(plain_in, p0, p1, worst, count);
-        else plain_hertz_pairs<false>(plain_in, p0, p1, worst, count);
-        // This chunk's cross lines, copied while this core still holds them in its cache.
-        auto c = std::lower_bound(cross_lines_.begin(), cross_lines_.end(), p0,
-                                  [](const CrossLine& a, std::size_t p) { return a.pair < p; });
-        for (; c != cross_lines_.end() && c->pair < p1; ++c)
-          std::memcpy(&pair_out_[c->copy], &pair_out_[c->pair], sizeof(PlainPairResult));
-      });
-      pass_barrier_.arrive_and_wait(team);
-      // The plain kernel's rows: a row sums its own pairs' lines, its walls and meshes, then its
-      // j sides (the order the general law's two passes add them in). The general law's body is
-      // not in this loop: inlined, it left the loop short of registers (its sums went through the
-      // stack).
-      row_chunks_.run(me, [&](std::size_t r0, std::size_t r1) {
-        for (std::size_t r = r0; r < r1; ++r) {
-          const std::size_t i = force_rows_[r];
-          // The wall histories (72 B a particle and wall) of a bed's floor layer are every ~8th
-          // particle's, read once a step: at 20,000 spheres they had left the cache, and the wait
-          // for them was 10 % of a plain bed's step in perf (at 5,000 spheres 2 %); fetched 16 rows
-          // ahead, 1 %. The first wall's entry: its spring (first bytes) and its last fields. Only
-          // for the plain kernel's beds, where it was measured: on the JKR bed two side-by-side
-          // rounds gave 0.96 and 0.97×, within the noise but below 1.
-          if (nw > 0 && r + wall_prefetch_rows < n_rows) {
-            const auto* ahead = reinterpret_cast<const char*>(&wall_hist_[force_rows_[r + wall_prefetch_rows] * nw]);
-            __builtin_prefetch(ahead);
-            __builtin_prefetch(ahead + sizeof(ContactHistory) - 1);
-          }
-          const double ri = radius_[i];
-          Quad fq{}, tq{};
-          for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p)
-            add_pair_result<false>(pair_lines + 8 * std::size_t{p}, ri, fq, tq);
-          if (group_of_[i] < 0) {  // a glued bed does not touch the walls it is glued to
-            const bool walls = nw > 0 && near_a_plane_wall(i);
-            if (walls || nm > 0) {
-              Vec3 f = vec3(fq), t = vec3(tq);
-              if (walls) add_plane_walls(i, f, t, worst, count);
-              if (nm > 0) add_mesh_contacts(i, f, t, worst, count);
-              fq = quad(f), tq = quad(t);
-            }
-          }
-          for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q)
-            add_pair_result<true>(pair_lines + 8 * std::size_t{tr_line_[q]}, ri, fq, tq);
-          f_[i] = vec3(fq);
-          t_[i] = vec3(tq);
-        }
-        if (closing_kick) probe = std::max(probe, flat_half_kicks<false>(kick, r0, r1, 0.0));
-      });
-      return;
-    }
-    row_chunks_.run(me, [&](std::size_t r0, std::size_t r1) {
-      for (std::size_t r = r0; r < r1; ++r) {
-        const std::size_t i = force_rows_[r];
-        Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-        const Vec3 xi = x_[i], vi = v_[i], wi = w_[i];
-        const double ri = radius_[i];
-        const std::uint32_t mi = material_[i];
-        for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
-          const std::uint32_t j = pair_j_[p];
-          const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
-          const double dist2 = d.squaredNorm();
-          if (dist2 >= pair_cut2_[p]) {
-            if (pair_active_[p]) {
-              pair_hist_[p] = ContactHistory{};
-              pair_active_[p] = 0;
-            }
-            continue;
-          }
-          const double rj = radius_[j];
-          const double dist = std::sqrt(dist2);
-          ContactInput in;
-          in.n = d / dist;
-          in.overlap = ri + rj - dist;
-          worst = std::max(worst, in.overlap / std::min(ri, rj));
-          in.r_eff = ri * rj / (ri + rj);
-          in.lever_i = ri - 0.5 * in.overlap;
-          in.lever_j = rj - 0.5 * in.overlap;
-          in.w_i = wi;
-          in.w_j = w_[j];
-          in.v_rel = vi - v_[j] - in.lever_i * wi.cross(in.n) - in.lever_j * in.w_j.cross(in.n);
-          in.inv_mass_i = inv_mass_[i];
-          in.inv_mass_j = inv_mass_[j];
-          in.inv_inertia_i = inv_inertia_[i];
-          in.inv_inertia_j = inv_inertia_[j];
-          in.dt = dt;
-          in.jkr_length = pair_jkr_len_[p];
-          ContactOutput out;
-          const bool act = evaluate_contact(table_.pair(mi, material_[j]), in, pair_hist_[p], out);
-          pair_active_[p] = act;
-          if (act) {
-            const Vec3 nxf = in.n.cross(out.force);
-            f += out.force;
-            t += out.roll_torque_i - in.lever_i * nxf;
-            pair_slot_[p] = PairSlot{-out.force, out.roll_torque_j - in.lever_j * nxf};
-            ++count;
-          }
-        }
-        if (group_of_[i] < 0) {  // a glued bed does not touch the walls it is glued to
-          if (nw > 0) add_plane_walls(i, f, t, worst, count);
-          if (nm > 0) add_mesh_contacts(i, f, t, worst, count);
-        }
-        f_[i] = f;
-        t_[i] = t;
-      }
-    });
-    // Pass 2: the j sides, once every pair's slot is written.
+  if (c.opening_kick) {
+    for (std::size_t s = me; s < c.n_shares; s += team)
+      drift_slots_[s].max_disp2 = flat_half_kicks<true>(c.kick, force_share_[s], force_share_[s + 1], c.dt);
     pass_barrier_.arrive_and_wait(team);
-    j_side_chunks_.run(me, [&](std::size_t r0, std::size_t r1) {
-      for (std::size_t r = r0; r < r1; ++r) {
-        const std::size_t i = force_rows_[r];
-        Vec3 f = f_[i], t = t_[i];
-        for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q) {
-          const std::uint32_t p = tr_pair_[q];
-          if (pair_active_[p]) {
-            f += pair_slot_[p].force_j;
-            t += pair_slot_[p].torque_j;
-          }
-        }
-        f_[i] = f;
-        t_[i] = t;
-      }
-      if (closing_kick) probe = std::max(probe, flat_half_kicks<false>(kick, r0, r1, 0.0));
-    });
-  };
-  double worst = 0.0, probe = 0.0;
-  std::size_t count = 0;
-  if (parallel) {
-#pragma omp parallel num_threads(nt) reduction(max : worst, probe) reduction(+ : count)
-    passes(worst, count, probe);
-  } else {
-    passes(worst, count, probe);
+    if (!drift_within_skin(c.n_shares)) return;
   }
-  if (opening_kick && !list_holds()) return false;
-  if (plain) std::swap(pair_spring_, pair_spring_next_);
-  worst_overlap_ratio_ = worst;
-  contact_count_ = count;
-  if (closing_kick) non_finite_ = !(probe == 0.0);
-  return true;
+  if (c.plain) {
+    plain_kernel_pass(c, me, worst, count);
+    pass_barrier_.arrive_and_wait(team);
+    plain_row_pass(c, me, worst, count, probe);
+    return;
+  }
+  general_row_pass(c, me, worst, count);
+  // Pass 2: the j sides, once every pair's slot is written.
+  pass_barrier_.arrive_and_wait(team);
+  j_side_pass(c, me, probe);
+}
+
+// The plain kernel over thread me's chunks of pairs.
+void System::plain_kernel_pass(const ForcePass& c, std::size_t me, double& worst, std::size_t& count) {
+  kernel_chunks_.run(me, [&](std::size_t p0, std::size_t p1) {
+    // One material: the pair constants are the same in every lane (no gathers for them).
+    if (table_.size() == 1) plain_hertz_pairs<true>(c.plain_in, p0, p1, worst, count);
+    else plain_hertz_pairs<false>(c.plain_in, p0, p1, worst, count);
+    // This chunk's cross lines, copied while this core still holds them in its cache.
+    auto cl = std::lower_bound(cross_lines_.begin(), cross_lines_.end(), p0,
+                               [](const CrossLine& a, std::size_t p) { return a.pair < p; });
+    for (; cl != cross_lines_.end() && cl->pair < p1; ++cl)
+      std::memcpy(&pair_out_[cl->copy], &pair_out_[cl->pair], sizeof(PlainPairResult));
+  });
+}
+
+// The plain kernel's rows: a row sums its own pairs' lines, its walls and meshes, then its
+// j sides (the order the general law's two passes add them in). The general law's body is
+// not in this loop: inlined, it left the loop short of registers (its sums went through the
+// stack).
+void System::plain_row_pass(const ForcePass& c, std::size_t me, double& worst, std::size_t& count, double& probe) {
+  row_chunks_.run(me, [&](std::size_t r0, std::size_t r1) {
+    for (std::size_t r = r0; r < r1; ++r) sum_plain_row(c, r, worst, count);
+    if (c.closing_kick) probe = std::max(probe, flat_half_kicks<false>(c.kick, r0, r1, 0.0));
+  });
+}
+
+// Row r's force and torque from the plain kernel's lines, its walls and meshes.
+[[gnu::always_inline]] inline void System::sum_plain_row(const ForcePass& c, std::size_t r, double& worst,
+                                                         std::size_t& count) {
+  const std::size_t nw = c.nw, nm = c.nm, n_rows = c.n_rows;
+  const double* pair_lines = c.pair_lines;
+  const std::size_t i = force_rows_[r];
+  // The wall histories (72 B a particle and wall) of a bed's floor layer are every ~8th
+  // particle's, read once a step: at 20,000 spheres they had left the cache, and the wait
+  // for them was 10 % of a plain bed's step in perf (at 5,000 spheres 2 %); fetched 16 rows
+  // ahead, 1 %. The first wall's entry: its spring (first bytes) and its last fields. Only
+  // for the plain kernel's beds, where it was measured: on the JKR bed two side-by-side
+  // rounds gave 0.96 and 0.97×, within the noise but below 1.
+  if (nw > 0 && r + wall_prefetch_rows < n_rows) {
+    const auto* ahead = reinterpret_cast<const char*>(&wall_hist_[force_rows_[r + wall_prefetch_rows] * nw]);
+    __builtin_prefetch(ahead);
+    __builtin_prefetch(ahead + sizeof(ContactHistory) - 1);
+  }
+  const double ri = radius_[i];
+  Quad fq{}, tq{};
+  for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p)
+    add_pair_result<false>(pair_lines + 8 * std::size_t{p}, ri, fq, tq);
+  if (group_of_[i] < 0) {  // a glued bed does not touch the walls it is glued to
+    const bool walls = nw > 0 && near_a_plane_wall(i);
+    if (walls || nm > 0) {
+      Vec3 f = vec3(fq), t = vec3(tq);
+      if (walls) add_plane_walls(i, f, t, worst, count);
+      if (nm > 0) add_mesh_contacts(i, f, t, worst, count);
+      fq = quad(f), tq = quad(t);
+    }
+  }
+  for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q)
+    add_pair_result<true>(pair_lines + 8 * std::size_t{tr_line_[q]}, ri, fq, tq);
+  f_[i] = vec3(fq);
+  t_[i] = vec3(tq);
+}
+
+// The general law's pass 1 over thread me's chunks of rows.
+void System::general_row_pass(const ForcePass& c, std::size_t me, double& worst, std::size_t& count) {
+  row_chunks_.run(me, [&](std::size_t r0, std::size_t r1) {
+    for (std::size_t r = r0; r < r1; ++r) {
+      const std::size_t i = force_rows_[r];
+      Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+      add_general_pairs(c, i, f, t, worst, count);
+      if (group_of_[i] < 0) {  // a glued bed does not touch the walls it is glued to
+        if (c.nw > 0) add_plane_walls(i, f, t, worst, count);
+        if (c.nm > 0) add_mesh_contacts(i, f, t, worst, count);
+      }
+      f_[i] = f;
+      t_[i] = t;
+    }
+  });
+}
+
+// Row i's pairs under the general law: i's side into f and t, the j side into the pair's slot.
+[[gnu::always_inline]] inline void System::add_general_pairs(const ForcePass& c, std::size_t i, Vec3& f, Vec3& t,
+                                                             double& worst, std::size_t& count) {
+  const std::array<Vec3, 27>& shifts = c.shifts;
+  const double dt = c.dt;
+  const Vec3 xi = x_[i], vi = v_[i], wi = w_[i];
+  const double ri = radius_[i];
+  const std::uint32_t mi = material_[i];
+  for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+    const std::uint32_t j = pair_j_[p];
+    const Vec3 d = xi - x_[j] - shifts[pair_shift_[p]];
+    const double dist2 = d.squaredNorm();
+    if (dist2 >= pair_cut2_[p]) {
+      if (pair_active_[p]) {
+        pair_hist_[p] = ContactHistory{};
+        pair_active_[p] = 0;
+      }
+      continue;
+    }
+    const double rj = radius_[j];
+    const double dist = std::sqrt(dist2);
+    ContactInput in;
+    in.n = d / dist;
+    in.overlap = ri + rj - dist;
+    worst = std::max(worst, in.overlap / std::min(ri, rj));
+    in.r_eff = ri * rj / (ri + rj);
+    in.lever_i = ri - 0.5 * in.overlap;
+    in.lever_j = rj - 0.5 * in.overlap;
+    in.w_i = wi;
+    in.w_j = w_[j];
+    in.v_rel = vi - v_[j] - in.lever_i * wi.cross(in.n) - in.lever_j * in.w_j.cross(in.n);
+    in.inv_mass_i = inv_mass_[i];
+    in.inv_mass_j = inv_mass_[j];
+    in.inv_inertia_i = inv_inertia_[i];
+    in.inv_inertia_j = inv_inertia_[j];
+    in.dt = dt;
+    in.jkr_length = pair_jkr_len_[p];
+    ContactOutput out;
+    const bool act = evaluate_contact(table_.pair(mi, material_[j]), in, pair_hist_[p], out);
+    pair_active_[p] = act;
+    if (act) {
+      const Vec3 nxf = in.n.cross(out.force);
+      f += out.force;
+      t += out.roll_torque_i - in.lever_i * nxf;
+      pair_slot_[p] = PairSlot{-out.force, out.roll_torque_j - in.lever_j * nxf};
+      ++count;
+    }
+  }
+}
+
+// Pass 2 of the general law over thread me's chunks of rows: each row adds its j sides.
+void System::j_side_pass(const ForcePass& c, std::size_t me, double& probe) {
+  j_side_chunks_.run(me, [&](std::size_t r0, std::size_t r1) {
+    for (std::size_t r = r0; r < r1; ++r) {
+      const std::size_t i = force_rows_[r];
+      Vec3 f = f_[i], t = t_[i];
+      for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q) {
+        const std::uint32_t p = tr_pair_[q];
+        if (pair_active_[p]) {
+          f += pair_slot_[p].force_j;
+          t += pair_slot_[p].torque_j;
+        }
+      }
+      f_[i] = f;
+      t_[i] = t;
+    }
+    if (c.closing_kick) probe = std::max(probe, flat_half_kicks<false>(c.kick, r0, r1, 0.0));
+  });
 }
 
 }  // namespace demcal::dem

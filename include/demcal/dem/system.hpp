@@ -256,6 +256,20 @@ private:
   // particle has then moved a quarter of the skin from where the list was built, it returns false
   // with no force computed (the caller rebuilds the list, then calls it with closing_kick alone).
   bool compute_forces(bool closing_kick = false, bool opening_kick = false);
+  // The stages of compute_forces (system_forces.cpp); the passes run inside its parallel region,
+  // every thread calling run_force_passes once.
+  struct ForcePass;  // what one call hands to its passes
+  void prepare_wall_and_mesh_contacts();
+  void split_force_rows(std::size_t n_shares);
+  void reset_force_chunks(std::size_t n_shares);
+  bool drift_within_skin(std::size_t n_shares) const;
+  void run_force_passes(const ForcePass& c, double& worst, std::size_t& count, double& probe);
+  void plain_kernel_pass(const ForcePass& c, std::size_t me, double& worst, std::size_t& count);
+  void plain_row_pass(const ForcePass& c, std::size_t me, double& worst, std::size_t& count, double& probe);
+  void sum_plain_row(const ForcePass& c, std::size_t r, double& worst, std::size_t& count);
+  void general_row_pass(const ForcePass& c, std::size_t me, double& worst, std::size_t& count);
+  void add_general_pairs(const ForcePass& c, std::size_t i, Vec3& f, Vec3& t, double& worst, std::size_t& count);
+  void j_side_pass(const ForcePass& c, std::size_t me, double& probe);
   // The flat kicks' view of the arrays; made anew for each kick, since a rebuild may renumber, and
   // so reallocate, them.
   FlatKickArrays flat_kick_arrays();
