@@ -65,8 +65,8 @@ template <bool j_side>
 inline Quad quad(const Vec3& v) { return Quad{v[0], v[1], v[2], 0.0}; }
 inline Vec3 vec3(const Quad& q) { return Vec3(q[0], q[1], q[2]); }
 
-// How many rows ahead the row pass fetches a particle's wall histories: a plain bed's row takes
-// 30–60 ns (perf's share of a step), so 16 rows are several memory latencies.
+// How many rows ahead the row pass fetches a particle's wall histories: 16 rows take several
+// memory latencies, so the fetch has arrived when its row is summed.
 constexpr std::size_t wall_prefetch_rows = 16;
 // One of the two half-kicks over particles [i0, i1). The opening one (opening = true) also drifts,
 // x += Δt·v, and returns the largest |x − x_build|² [m²]; the closing one returns 0 if x, v and ω
@@ -299,17 +299,12 @@ void System::prepare_wall_and_mesh_contacts() {
 // Every parallel loop over particles gives each thread one contiguous share (the same in every
 // loop: the force passes' shares force_share_, which the flat kicks use too), and the plain
 // kernel runs over the pairs of the same shares of rows, so that a thread reads the positions,
-// velocities, forces and pair results it wrote itself. (Chunks of 64 dealt in turn, tried to
-// spread a bed's floor contacts, made two threads slower than one in some runs: half of every
-// particle's neighbours then sat in lines the other core had just written.)
+// velocities, forces and pair results it wrote itself, not lines another core has just written.
 // The shares are of equal work, not of equal rows: rows in cell order put a heap's dense bottom
-// on the first thread and its sparse top on the last (a funnel pour's second thread waited a
-// quarter of its time). A row weighs 2 + 4·(its pairs) + (its j sides), since a pair of its own
-// costs its force (the plain kernel's, 45 % of a plain bed's step against 34 % for all the row
-// sums in perf, or the general law's) and a j side only a sum. Each loop then runs its shares
-// with work stealing (core::StealingShares), which evens out what the weights miss and a vCPU
-// that is slower for a while: with fixed equal shares of pairs one thread's kernel took 65 %
-// longer than the other's (perf).
+// on the first thread and its sparse top on the last. A row weighs 2 + 4·(its pairs) + (its j
+// sides), since a pair of its own costs its force (the plain kernel's or the general law's) and a
+// j side only a sum. Each loop then runs its shares with work stealing (core::StealingShares),
+// which evens out what the weights miss and a vCPU that is slower for a while.
 void System::split_force_rows(std::size_t n_shares) {
   const std::size_t n_rows = force_rows_.size();
   auto weight = [&](std::size_t r) {
@@ -329,8 +324,8 @@ void System::split_force_rows(std::size_t n_shares) {
 }
 
 // The plain kernel goes in chunks of 512 pairs (those of the row shares), rows in chunks of 128;
-// serial, each loop is one call over everything. Nothing is allocated here: a falling seed's step
-// costs a few µs, and shares built anew at every step made the rebound test 35–50 % slower.
+// serial, each loop is one call over everything. Nothing is allocated here: a small system's step
+// (a falling seed's) is so short that making the shares anew would be a large part of it.
 void System::reset_force_chunks(std::size_t n_shares) {
   const std::size_t n_rows = force_rows_.size();
   const std::size_t n_pairs = pair_j_.size();
@@ -359,16 +354,15 @@ bool System::drift_within_skin(std::size_t n_shares) const {
 // adds them itself). The order of every sum is fixed, and no pair's result
 // depends on another's, so any thread count gives the same bits.
 // The passes are orphaned work-sharing loops: a small system calls them outside any parallel
-// region, because a one-thread OpenMP team still pays futex calls at every barrier (five per
-// step, 20 µs: 50× the force work of a single falling seed). Every thread of the region calls
+// region, because a one-thread OpenMP team still pays futex calls at every barrier, many times
+// the force work of a single falling seed. Every thread of the region calls
 // this once; worst, count and probe are its own (the region's reductions).
 void System::run_force_passes(const ForcePass& c, double& worst, std::size_t& count, double& probe) {
   const std::size_t me = c.parallel ? static_cast<std::size_t>(omp_get_thread_num()) : 0;
   const auto team = static_cast<std::uint32_t>(c.parallel ? omp_get_num_threads() : 1);
   // The opening kick goes over the same shares as the passes (rows are particles here), a share per
   // thread without stealing: a chunk taken by the other thread would have its lines read back by
-  // its owner in the kernel straight after (two threads, 5,000 spheres: stealing made the step 3 %
-  // slower over 6 alternated runs). Each share's largest drift goes to its slot, and every thread
+  // its owner in the kernel straight after. Each share's largest drift goes to its slot, and every thread
   // decides from all slots, after the barrier, whether the list still holds.
   if (c.opening_kick) {
     for (std::size_t s = me; s < c.n_shares; s += team)
@@ -420,11 +414,10 @@ void System::plain_row_pass(const ForcePass& c, std::size_t me, double& worst, s
   const double* pair_lines = c.pair_lines;
   const std::size_t i = force_rows_[r];
   // The wall histories (72 B a particle and wall) of a bed's floor layer are every ~8th
-  // particle's, read once a step: at 20,000 spheres they had left the cache, and the wait
-  // for them was 10 % of a plain bed's step in perf (at 5,000 spheres 2 %); fetched 16 rows
-  // ahead, 1 %. The first wall's entry: its spring (first bytes) and its last fields. Only
-  // for the plain kernel's beds, where it was measured: on the JKR bed two side-by-side
-  // rounds gave 0.96 and 0.97×, within the noise but below 1.
+  // particle's, read once a step, and in a large bed they have left the cache by then; fetched
+  // some rows ahead, they are there when the row needs them. The first wall's entry: its spring
+  // (first bytes) and its last fields. Only in the plain kernel's rows, where it was shown to help
+  // (experiments/kernel-split/README.md).
   if (nw > 0 && r + wall_prefetch_rows < n_rows) {
     const auto* ahead = reinterpret_cast<const char*>(&wall_hist_[force_rows_[r + wall_prefetch_rows] * nw]);
     __builtin_prefetch(ahead);

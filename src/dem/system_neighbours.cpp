@@ -368,8 +368,7 @@ void System::renumber_in_cell_order(NeighbourBuild& nb) {
 // One of the two cell lists: every particle, or those in no kinematic group (free_only). A group
 // member's row needs only partners outside groups, so a glued bed's rows scan the few moving
 // bodies, not the bed. The arrays are kept between rebuilds: an apparatus-sized grid has 10⁵–10⁶
-// cells, and allocating them anew at every rebuild (every ~15 steps of a pour) cost most of the
-// step in page faults.
+// cells, and fresh arrays would fault their pages in anew at every rebuild.
 void System::bin_into_cells(const NeighbourBuild& nb, CellList& c, bool free_only) const {
   const std::size_t n = nb.n, ncell = nb.ncell;
   const std::vector<std::uint32_t>& cell_of = nb.cell_of;
@@ -397,8 +396,7 @@ void System::mark_cells_near_free(const NeighbourBuild& nb) {
 
 // New list; history carried over by merging sorted rows of the old list. Row i's pairs depend
 // only on the positions and the old list, so the threads search contiguous shares of rows into
-// buffers of their own, joined in row order: the same list for any thread count. (Serial, the
-// search was a fifth of a cohesive pour's time on the first thread, with the second waiting.)
+// buffers of their own, joined in row order: the same list for any thread count.
 void System::build_pair_list(const NeighbourBuild& nb) {
   const std::size_t n = nb.n;
   const bool plain = plain_pairs_;

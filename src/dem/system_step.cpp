@@ -139,8 +139,8 @@ void System::step() {
   const std::size_t n_moving = moving_.size();
   const bool parallel = n_moving >= parallel_threshold && nt > 1;
   // Every particle moves as a free sphere with F/m + g alone (no clumps, air or external forces):
-  // the kicks run over flat arrays, vectorised, instead of per particle through half_kick (the same
-  // arithmetic; the two kicks were a sixth of a plain bed's step).
+  // the kicks run over flat arrays, vectorised, instead of per particle through half_kick (with the
+  // same arithmetic).
   const bool flat_kicks = bodies_.empty() && n_moving == x_.size() && !options_.air.enabled && !any_external_force_;
   // The walls move first: the kicks do not read them, and the flat kicks' step kicks inside the
   // force region (compute_forces with both kicks), after which the walls must be in place.
@@ -148,8 +148,8 @@ void System::step() {
   time_ += dt;
   if (flat_kicks) {
     // One parallel region for the whole step (the opening kick, the forces, the closing kick),
-    // not one for the kicks and one for the forces: each region costs its fork and join, ~5 µs on
-    // two threads (a 5,000-sphere bed's step is ~200 µs). A step that needs a new list leaves it
+    // not one for the kicks and one for the forces: each region costs its fork and join, a sizeable
+    // part of a bed's step on two threads. A step that needs a new list leaves it
     // after the kick, and the forces follow the rebuild.
     if (!compute_forces(true, true)) {
       rebuild_neighbours();

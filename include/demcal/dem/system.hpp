@@ -444,7 +444,7 @@ private:
   std::vector<ContactHistory> pair_hist_;
   std::vector<Vec3> pair_spring_, pair_spring_next_;  // δ_t, and the plain kernel's output buffer
   // The plain kernel's result per pair, one cache line, so that the row sums read one line per pair
-  // (seven arrays of one field each made the transposed sums read seven).
+  // (an array per field would make the transposed sums read one line per field).
   struct alignas(64) PlainPairResult {
     double force[3];   // on i [N]
     double overlap;    // δ [m]
@@ -455,8 +455,8 @@ private:
   // With two or more thread shares, the plain kernel's j sides that a share's rows read from pairs
   // of another share's rows (the cross pairs, along the faces between shares; always read by the
   // later share, since a pair's row is its lower index). Every such line was written by the other
-  // core, and a line costs 226-265 ns between this machine kind's vCPUs (experiments/core-latency);
-  // read in transpose order they were scattered over the other share's lines. So the kernel
+  // core, and a line moving between cores is slow (experiments/core-latency); read in transpose
+  // order they were scattered over the other share's lines. So the kernel
   // copies each cross pair's line, right after computing it, to pair_out_[copy] (past the n_pairs
   // lines, in the order the reading share takes them), and the reading share streams them:
   // tr_line_[q] is the line transpose entry q reads, tr_pair_[q] itself or its copy. Same values,
