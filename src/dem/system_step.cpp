@@ -123,18 +123,7 @@ void System::step() {
   double max_disp2 = 0.0;
   const int nt = thread_count(options_);
   kick_bodies(half);
-  for (Body& b : bodies_) {
-    if (!b.rotation_locked) {
-      auto turn = [&](const Eigen::Quaterniond& q0, const Vec3& omega, double h) {
-        const double angle = omega.norm() * h;
-        return angle > 0.0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, omega.normalized())) * q0 : q0;
-      };
-      const Eigen::Quaterniond q_mid = turn(b.q, body_omega(b, b.q), half);
-      b.q = turn(b.q, body_omega(b, q_mid), dt).normalized();
-    }
-    b.x += dt * b.v;
-    place_members(b, body_omega(b, b.q));
-  }
+  drift_bodies(dt, half);
   // As in compute_forces: no OpenMP region at all for small systems (a one-thread team costs futex calls).
   const std::size_t n_moving = moving_.size();
   const bool parallel = n_moving >= parallel_threshold && nt > 1;
@@ -158,22 +147,11 @@ void System::step() {
     if (non_finite_ || !(worst_overlap_ratio_ <= options_.max_overlap_fraction)) report_instability();
     return;
   }
-  auto kick_drift = [&](double& max_disp2) {
-#pragma omp for schedule(static) nowait
-    for (std::size_t q = 0; q < n_moving; ++q) {
-      const std::size_t i = moving_[q];
-      if (body_of_[i] < 0) {
-        half_kick(i, half, g);
-        x_[i] += dt * v_[i];
-      }
-      max_disp2 = std::max(max_disp2, (x_[i] - x_build_[i]).squaredNorm());
-    }
-  };
   if (parallel) {
 #pragma omp parallel num_threads(nt) reduction(max : max_disp2)
-    kick_drift(max_disp2);
+    kick_and_drift_particles(n_moving, dt, half, g, max_disp2);
   } else {
-    kick_drift(max_disp2);
+    kick_and_drift_particles(n_moving, dt, half, g, max_disp2);
   }
   max_disp2 = std::max(max_disp2, move_groups(dt));
   if (!list_holds_after(max_disp2)) rebuild_neighbours();
@@ -181,26 +159,62 @@ void System::step() {
   kick_bodies(half);
   for (const Body& b : bodies_) place_members(b, body_omega(b, b.q));
   bool bad = false;
-  auto kick = [&](bool& bad) {
-    // u − u is 0 for a finite u and NaN for ±inf or NaN, so one sum per particle replaces nine
-    // tests and branches; the sum never overflows (it only ever adds zeros) and stays NaN once NaN.
-    double probe = 0.0;
-#pragma omp for schedule(static) nowait
-    for (std::size_t q = 0; q < n_moving; ++q) {
-      const std::size_t i = moving_[q];
-      if (body_of_[i] < 0) half_kick(i, half, g);
-      probe += ((x_[i] - x_[i]) + (v_[i] - v_[i]) + (w_[i] - w_[i])).sum();
-    }
-    bad = bad || !(probe == 0.0);
-  };
   if (parallel) {
 #pragma omp parallel num_threads(nt) reduction(|| : bad)
-    kick(bad);
+    close_kick_particles(n_moving, half, g, bad);
   } else {
-    kick(bad);
+    close_kick_particles(n_moving, half, g, bad);
   }
   non_finite_ = bad;
   if (bad || !(worst_overlap_ratio_ <= options_.max_overlap_fraction)) report_instability();
+}
+
+// Turns every clump (a midpoint rotation of its orientation) and moves it by one step dt, with its
+// members; half = dt/2.
+void System::drift_bodies(double dt, double half) {
+  for (Body& b : bodies_) {
+    if (!b.rotation_locked) {
+      auto turn = [&](const Eigen::Quaterniond& q0, const Vec3& omega, double h) {
+        const double angle = omega.norm() * h;
+        return angle > 0.0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, omega.normalized())) * q0 : q0;
+      };
+      const Eigen::Quaterniond q_mid = turn(b.q, body_omega(b, b.q), half);
+      b.q = turn(b.q, body_omega(b, q_mid), dt).normalized();
+    }
+    b.x += dt * b.v;
+    place_members(b, body_omega(b, b.q));
+  }
+}
+
+// The opening half-kick and the drift of moving_[0 .. n_moving) outside clumps, and the largest
+// squared displacement of a moving particle since the list was built into max_disp2. An orphaned
+// work-sharing loop: step calls it from every thread of its parallel region, or alone.
+void System::kick_and_drift_particles(std::size_t n_moving, double dt, double half, const Vec3& g,
+                                      double& max_disp2) {
+#pragma omp for schedule(static) nowait
+  for (std::size_t q = 0; q < n_moving; ++q) {
+    const std::size_t i = moving_[q];
+    if (body_of_[i] < 0) {
+      half_kick(i, half, g);
+      x_[i] += dt * v_[i];
+    }
+    max_disp2 = std::max(max_disp2, (x_[i] - x_build_[i]).squaredNorm());
+  }
+}
+
+// The closing half-kick of moving_[0 .. n_moving) outside clumps; bad becomes true if any of their
+// x, v or ω is not finite. An orphaned work-sharing loop, as kick_and_drift_particles.
+void System::close_kick_particles(std::size_t n_moving, double half, const Vec3& g, bool& bad) {
+  // u − u is 0 for a finite u and NaN for ±inf or NaN, so one sum per particle replaces nine
+  // tests and branches; the sum never overflows (it only ever adds zeros) and stays NaN once NaN.
+  double probe = 0.0;
+#pragma omp for schedule(static) nowait
+  for (std::size_t q = 0; q < n_moving; ++q) {
+    const std::size_t i = moving_[q];
+    if (body_of_[i] < 0) half_kick(i, half, g);
+    probe += ((x_[i] - x_[i]) + (v_[i] - v_[i]) + (w_[i] - w_[i])).sum();
+  }
+  bad = bad || !(probe == 0.0);
 }
 
 void System::move_walls(double dt) {

@@ -296,6 +296,10 @@ private:
   Vec3 body_torque(const Body& b) const;  // about the centre of mass, from the members' f_ and t_
   void place_members(const Body& b, const Vec3& omega);
   void kick_bodies(double half);
+  // step's stages: the clumps' drift, and the free particles' kicks (orphaned omp for loops).
+  void drift_bodies(double dt, double half);
+  void kick_and_drift_particles(std::size_t n_moving, double dt, double half, const Vec3& g, double& max_disp2);
+  void close_kick_particles(std::size_t n_moving, double half, const Vec3& g, bool& bad);
   Vec3 sphere_drag(std::size_t i) const;  // air drag on free sphere i [N]; zero without air
   // v += Δt/2·(F/m + g), ω += Δt/2·T/I for free sphere i (both half-kicks of velocity Verlet).
   void half_kick(std::size_t i, double half, const Vec3& g);
