@@ -103,7 +103,7 @@ struct SystemOptions {
   AirDrag air;
 };
 
-struct FlatKickArrays;  // system.cpp: the flat (vectorised) half-kicks' view of the particle arrays
+struct FlatKickArrays;  // system_forces.cpp: the flat (vectorised) half-kicks' view of the particle arrays
 
 class System {
 public:
@@ -238,15 +238,80 @@ public:
   Vec3 angular_momentum() const;  // about the origin, orbital + spin
 
 private:
+  // Types of the state below, and the scratch of single calls (defined in the source that uses it).
   struct PairSlot {  // what pair p does to its second particle j
     Vec3 force_j, torque_j;
   };
+  struct Body {
+    Vec3 x, v, L;                  // centre of mass, velocity, world angular momentum
+    Eigen::Quaterniond q;          // body (principal) frame → world
+    Vec3 inertia;                  // principal moments [kg·m²]
+    double mass = 0.0;
+    std::uint32_t first = 0, count = 0;  // member slots first .. first + count
+    std::uint32_t first_id = 0;          // the first member's particle index (its members' are contiguous too)
+    bool rotation_locked = false;
+    double drag_diameter = 0.0;    // volume-equivalent diameter [m], for air drag
+    Vec3 external_force = Vec3::Zero();
+  };
+  // A group's pose: member k sits at origin + turned·r_k, r_k its offset from the group's centroid at
+  // creation (group_ref_). Only the members with a pair (near) are placed at every step; the others
+  // when something asks for them (sync_groups), since a glued bed of thousands of spheres under one
+  // seed would otherwise cost thousands of placements a step for a handful of contacts.
+  struct KinematicGroup {
+    std::vector<std::uint32_t> members, near;
+    Vec3 velocity = Vec3::Zero(), angular_velocity = Vec3::Zero(), pivot = Vec3::Zero();
+    Vec3 origin = Vec3::Zero(), origin_built = Vec3::Zero();
+    Eigen::Matrix3d turned = Eigen::Matrix3d::Identity(), turned_built = Eigen::Matrix3d::Identity();
+    double extent = 0.0;  // largest |r_k| [m]
+    bool stale = false;   // members outside `near` lag behind the pose
+  };
+  struct CellList {  // particles by grid cell: cell c holds list[start[c] .. start[c + 1])
+    std::vector<std::uint32_t> start, list;
+  };
+  struct NeighbourBuild;  // rebuild_neighbours' cell grid and per-particle scratch (system_neighbours.cpp)
+  struct PairRows;        // the new pairs of one thread's share of rows, or the joined list (same file)
+  using RowCandidates = std::vector<std::pair<std::uint32_t, std::uint8_t>>;  // a row's (j, image code)
+  struct ForcePass;       // what one call of compute_forces hands to its passes (system_forces.cpp)
+
+  // Set-up (system.cpp).
+  template <class Wall>
+  void set_motion(Wall& w, const std::string& field, const Vec3& velocity, const Vec3& angular_velocity, const Vec3& pivot);
+  void prepare_meshes();
+  void validate_time_step() const;
+
+  // The neighbour list (system_neighbours.cpp; image_shift and pair_vector inline in system_internal.hpp).
   Vec3 image_shift(std::uint8_t code) const;
+  Vec3 pair_vector(std::size_t p) const;  // x_i − image of x_j
+  // Whether the neighbour list still holds after every particle has moved at most √max_disp2 [m]
+  // from where it was built: no pair can then have closed by more than the skin (both its spheres
+  // moved half of it).
+  bool list_holds_after(double max_disp2) const { return max_disp2 < 0.25 * skin_ * skin_; }
   void rebuild_neighbours();
+  // The stages of rebuild_neighbours, in the order it runs them.
+  void wrap_into_periodic_box(NeighbourBuild& nb);
+  void lay_out_cell_grid(NeighbourBuild& nb);
+  void order_cell_axes(NeighbourBuild& nb) const;
+  void assign_cells(NeighbourBuild& nb) const;
+  void renumber_in_cell_order(NeighbourBuild& nb);
+  void bin_into_cells(const NeighbourBuild& nb, CellList& c, bool free_only) const;
+  void mark_cells_near_free(const NeighbourBuild& nb);
+  void build_pair_list(const NeighbourBuild& nb);
+  void search_pair_share(const NeighbourBuild& nb, std::size_t share, std::size_t n_shares, PairRows& b,
+                         std::vector<std::uint32_t>& row_lengths) const;
+  void collect_row_candidates(const NeighbourBuild& nb, std::size_t i, RowCandidates& row) const;
+  void append_row_pairs(std::size_t i, const RowCandidates& row, std::size_t n_old, PairRows& b) const;
+  static void join_pair_share(std::size_t n, std::size_t share, std::size_t n_shares, const PairRows& b,
+                              const std::vector<std::uint32_t>& row_start, PairRows& list);
+  void build_transpose();
+  void choose_moving_and_force_rows();
   // Moves the particle in slot order[k] to slot k for every k (clump members contiguous), with
   // every per-particle array and the old pair list's rows and histories, which the build that
   // follows (its only caller) carries over.
   void renumber_slots(const std::vector<std::uint32_t>& order);
+  // Sets cross_lines_ and tr_line_ for the force passes' shares force_share_ (n_shares of them).
+  void place_cross_lines(std::size_t n_shares);
+
+  // Forces (system_forces.cpp; wall_overlap inline in system_internal.hpp).
   // Forces and torques on every particle. With closing_kick (only when every particle is a free
   // sphere under F/m + g alone, the flat kicks' case), each chunk of particles then gets its
   // closing half-kick right after its sums, without waiting for the other threads (one barrier
@@ -256,9 +321,8 @@ private:
   // particle has then moved a quarter of the skin from where the list was built, it returns false
   // with no force computed (the caller rebuilds the list, then calls it with closing_kick alone).
   bool compute_forces(bool closing_kick = false, bool opening_kick = false);
-  // The stages of compute_forces (system_forces.cpp); the passes run inside its parallel region,
-  // every thread calling run_force_passes once.
-  struct ForcePass;  // what one call hands to its passes
+  // The stages of compute_forces; the passes run inside its parallel region, every thread calling
+  // run_force_passes once.
   void prepare_wall_and_mesh_contacts();
   void split_force_rows(std::size_t n_shares);
   void reset_force_chunks(std::size_t n_shares);
@@ -273,65 +337,6 @@ private:
   // The flat kicks' view of the arrays; made anew for each kick, since a rebuild may renumber, and
   // so reallocate, them.
   FlatKickArrays flat_kick_arrays();
-  void validate_time_step() const;
-  // Whether the neighbour list still holds after every particle has moved at most √max_disp2 [m]
-  // from where it was built: no pair can then have closed by more than the skin (both its spheres
-  // moved half of it).
-  bool list_holds_after(double max_disp2) const { return max_disp2 < 0.25 * skin_ * skin_; }
-  // Moves the plane walls and meshes that move (translation, rotation about a pivot) by one step dt [s].
-  void move_walls(double dt);
-  [[noreturn]] void report_instability() const;
-  struct Body {
-    Vec3 x, v, L;                  // centre of mass, velocity, world angular momentum
-    Eigen::Quaterniond q;          // body (principal) frame → world
-    Vec3 inertia;                  // principal moments [kg·m²]
-    double mass = 0.0;
-    std::uint32_t first = 0, count = 0;  // member slots first .. first + count
-    std::uint32_t first_id = 0;          // the first member's particle index (its members' are contiguous too)
-    bool rotation_locked = false;
-    double drag_diameter = 0.0;    // volume-equivalent diameter [m], for air drag
-    Vec3 external_force = Vec3::Zero();
-  };
-  Vec3 body_omega(const Body& b, const Eigen::Quaterniond& q) const;
-  Vec3 body_torque(const Body& b) const;  // about the centre of mass, from the members' f_ and t_
-  void place_members(const Body& b, const Vec3& omega);
-  void kick_bodies(double half);
-  // step's stages: the clumps' drift, and the free particles' kicks (orphaned omp for loops).
-  void drift_bodies(double dt, double half);
-  void kick_and_drift_particles(std::size_t n_moving, double dt, double half, const Vec3& g, double& max_disp2);
-  void close_kick_particles(std::size_t n_moving, double half, const Vec3& g, bool& bad);
-  Vec3 sphere_drag(std::size_t i) const;  // air drag on free sphere i [N]; zero without air
-  // v += Δt/2·(F/m + g), ω += Δt/2·T/I for free sphere i (both half-kicks of velocity Verlet).
-  void half_kick(std::size_t i, double half, const Vec3& g);
-  // A group's pose: member k sits at origin + turned·r_k, r_k its offset from the group's centroid at
-  // creation (group_ref_). Only the members with a pair (near) are placed at every step; the others
-  // when something asks for them (sync_groups), since a glued bed of thousands of spheres under one
-  // seed would otherwise cost thousands of placements a step for a handful of contacts.
-  struct KinematicGroup {
-    std::vector<std::uint32_t> members, near;
-    Vec3 velocity = Vec3::Zero(), angular_velocity = Vec3::Zero(), pivot = Vec3::Zero();
-    Vec3 origin = Vec3::Zero(), origin_built = Vec3::Zero();
-    Eigen::Matrix3d turned = Eigen::Matrix3d::Identity(), turned_built = Eigen::Matrix3d::Identity();
-    double extent = 0.0;  // largest |r_k| [m]
-    bool stale = false;   // members outside `near` lag behind the pose
-  };
-  // Moves the groups rigidly by one step; returns a bound on the largest squared displacement of a
-  // member since the last neighbour build, |Δorigin| + ‖Δturned‖_F·extent.
-  double move_groups(double dt);
-  void place_group_member(const KinematicGroup& g, std::uint32_t i) const;
-  // Places every member that lags behind its group's pose (const: the positions asked for are the
-  // ones the pose already defines).
-  void sync_groups() const;
-  void sync_if_stale() const {
-    if (groups_stale_) sync_groups();
-  }
-  // One member of a lagging group, when asked for (a placement is idempotent under a pose).
-  void place_if_stale(std::uint32_t s) const {
-    const std::int32_t g = group_of_[s];
-    if (g >= 0 && groups_[g].stale) place_group_member(groups_[g], s);
-  }
-  template <class Wall>
-  void set_motion(Wall& w, const std::string& field, const Vec3& velocity, const Vec3& angular_velocity, const Vec3& pivot);
   // Overlap of particle i with wall k (−∞ if outside a disc wall's radius).
   double wall_overlap(std::size_t i, const PlaneWall& w) const;
   // The contact of particle i with a kinematic wall (plane or mesh) whose surface moves at v_wall
@@ -348,8 +353,39 @@ private:
   bool near_a_plane_wall(std::size_t i) const;
   // The same for the meshes (each mesh's in turn; a contact per face, edge or vertex touched).
   [[gnu::noinline]] void add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& worst, std::size_t& count);
-  Vec3 pair_vector(std::size_t p) const;  // x_i − image of x_j
 
+  // The time step (system_step.cpp): velocity Verlet, clumps, kinematic groups, moving walls.
+  // Moves the plane walls and meshes that move (translation, rotation about a pivot) by one step dt [s].
+  void move_walls(double dt);
+  [[noreturn]] void report_instability() const;
+  Vec3 body_omega(const Body& b, const Eigen::Quaterniond& q) const;
+  Vec3 body_torque(const Body& b) const;  // about the centre of mass, from the members' f_ and t_
+  void place_members(const Body& b, const Vec3& omega);
+  void kick_bodies(double half);
+  // step's stages: the clumps' drift, and the free particles' kicks (orphaned omp for loops).
+  void drift_bodies(double dt, double half);
+  void kick_and_drift_particles(std::size_t n_moving, double dt, double half, const Vec3& g, double& max_disp2);
+  void close_kick_particles(std::size_t n_moving, double half, const Vec3& g, bool& bad);
+  Vec3 sphere_drag(std::size_t i) const;  // air drag on free sphere i [N]; zero without air
+  // v += Δt/2·(F/m + g), ω += Δt/2·T/I for free sphere i (both half-kicks of velocity Verlet).
+  void half_kick(std::size_t i, double half, const Vec3& g);
+  // Moves the groups rigidly by one step; returns a bound on the largest squared displacement of a
+  // member since the last neighbour build, |Δorigin| + ‖Δturned‖_F·extent.
+  double move_groups(double dt);
+  void place_group_member(const KinematicGroup& g, std::uint32_t i) const;
+  // Places every member that lags behind its group's pose (const: the positions asked for are the
+  // ones the pose already defines).
+  void sync_groups() const;
+  void sync_if_stale() const {
+    if (groups_stale_) sync_groups();
+  }
+  // One member of a lagging group, when asked for (a placement is idempotent under a pose).
+  void place_if_stale(std::uint32_t s) const {
+    const std::int32_t g = group_of_[s];
+    if (g >= 0 && groups_[g].stale) place_group_member(groups_[g], s);
+  }
+
+  // The state.
   InteractionTable table_;
   SystemOptions options_;
   ParticleScaling scaling_;
@@ -380,31 +416,8 @@ private:
   // Shares of force_rows_ of equal work, one per thread of the force passes (rows force_share_[t] ..
   // force_share_[t + 1]); made by compute_forces, cleared with every new list.
   std::vector<std::size_t> force_share_;
-  struct CellList {  // particles by grid cell: cell c holds list[start[c] .. start[c + 1])
-    std::vector<std::uint32_t> start, list;
-  };
   CellList all_cells_, free_cells_;  // scratch of rebuild_neighbours, kept for its capacity
   std::vector<char> near_free_;      // per cell: a particle outside every group in or next to it
-  // The stages of rebuild_neighbours (system_neighbours.cpp), in the order it runs them.
-  struct NeighbourBuild;  // the build's cell grid and per-particle scratch
-  struct PairRows;        // the new pairs of one thread's share of rows, or the joined list
-  using RowCandidates = std::vector<std::pair<std::uint32_t, std::uint8_t>>;  // a row's (j, image code)
-  void wrap_into_periodic_box(NeighbourBuild& nb);
-  void lay_out_cell_grid(NeighbourBuild& nb);
-  void order_cell_axes(NeighbourBuild& nb) const;
-  void assign_cells(NeighbourBuild& nb) const;
-  void renumber_in_cell_order(NeighbourBuild& nb);
-  void bin_into_cells(const NeighbourBuild& nb, CellList& c, bool free_only) const;
-  void mark_cells_near_free(const NeighbourBuild& nb);
-  void build_pair_list(const NeighbourBuild& nb);
-  void search_pair_share(const NeighbourBuild& nb, std::size_t share, std::size_t n_shares, PairRows& b,
-                         std::vector<std::uint32_t>& row_lengths) const;
-  void collect_row_candidates(const NeighbourBuild& nb, std::size_t i, RowCandidates& row) const;
-  void append_row_pairs(std::size_t i, const RowCandidates& row, std::size_t n_old, PairRows& b) const;
-  static void join_pair_share(std::size_t n, std::size_t share, std::size_t n_shares, const PairRows& b,
-                              const std::vector<std::uint32_t>& row_start, PairRows& list);
-  void build_transpose();
-  void choose_moving_and_force_rows();
 
   // Clumps: member offsets in the body frame; body_of_ is −1 for free spheres.
   std::vector<Body> bodies_;
@@ -422,7 +435,6 @@ private:
   std::vector<std::vector<MeshContactState>> mesh_hist_;
   std::vector<Vec3> mesh_slot_;
   double mesh_reach_ = -1.0;
-  void prepare_meshes();
 
   // Walls and their per-(particle, wall) state, index i·n_walls + k.
   std::vector<PlaneWall> walls_;
@@ -470,8 +482,6 @@ private:
   };
   std::vector<CrossLine> cross_lines_;  // sorted by pair
   std::vector<std::uint32_t> tr_line_;
-  // Sets cross_lines_ and tr_line_ for the force passes' shares force_share_ (n_shares of them).
-  void place_cross_lines(std::size_t n_shares);
   std::vector<double> radius_inv_mass_;  // (R, 1/m) per particle for the plain kernel's pair blocks, set at each rebuild
   std::vector<PairSlot> pair_slot_;  // general law only (empty for the plain kernel), as pair_active_
   std::vector<char> pair_active_;
