@@ -1,5 +1,7 @@
-// What the System sources (system*.cpp) share: JKR lengths, rigid motion, thread counts, the half-kick,
-// periodic image shifts and the overlap with a plane wall.
+// What two or more System sources (system*.cpp) use: helpers, and members every caller can inline.
+//
+// The helpers: a pair's JKR length, a rigid motion's velocity, the parallel loops' thread count and
+// one particle's half-kick; the members: the periodic image shifts and the overlap with a plane wall.
 #pragma once
 #include <cstddef>
 #include <cstdint>

@@ -391,7 +391,8 @@ void System::bin_into_cells(const NeighbourBuild& nb, CellList& c, bool free_onl
 void System::mark_cells_near_free(const NeighbourBuild& nb) {
   near_free_.assign(nb.ncell, 0);
   for (std::size_t i = 0; i < nb.n; ++i)
-    if (group_of_[i] < 0) nb.for_each_neighbour_cell(nb.cell_of[i], [&](std::size_t cc, const int*) { near_free_[cc] = 1; });
+    if (group_of_[i] < 0)
+      nb.for_each_neighbour_cell(nb.cell_of[i], [&](std::size_t cc, const int*) { near_free_[cc] = 1; });
 }
 
 // New list; history carried over by merging sorted rows of the old list. Row i's pairs depend
@@ -407,7 +408,8 @@ void System::build_pair_list(const NeighbourBuild& nb) {
   std::vector<std::uint32_t> row_start(n + 1, 0);  // row lengths first, offsets after the join
   if (parallel) {
 #pragma omp parallel for num_threads(nt) schedule(static, 1)
-    for (std::size_t share = 0; share < n_shares; ++share) search_pair_share(nb, share, n_shares, shares[share], row_start);
+    for (std::size_t share = 0; share < n_shares; ++share)
+      search_pair_share(nb, share, n_shares, shares[share], row_start);
   } else {
     search_pair_share(nb, 0, n_shares, shares[0], row_start);
   }
@@ -423,7 +425,8 @@ void System::build_pair_list(const NeighbourBuild& nb) {
   list.pa.resize(plain ? 0 : n_pairs);
   if (parallel) {
 #pragma omp parallel for num_threads(nt) schedule(static, 1)
-    for (std::size_t share = 0; share < n_shares; ++share) join_pair_share(n, share, n_shares, shares[share], row_start, list);
+    for (std::size_t share = 0; share < n_shares; ++share)
+      join_pair_share(n, share, n_shares, shares[share], row_start, list);
   } else {
     join_pair_share(n, 0, n_shares, shares[0], row_start, list);
   }

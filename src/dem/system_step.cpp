@@ -1,5 +1,4 @@
-// System's time step: velocity Verlet for spheres and clumps, moving walls, meshes and kinematic groups,
-// and the checks for overlaps and instabilities.
+// System's time step: velocity Verlet, moving walls, meshes and kinematic groups, overlap checks.
 #include "demcal/dem/system.hpp"
 
 #include <algorithm>
