@@ -553,6 +553,10 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
       auto effects = current.effects;
       effects.push_back(name);
       c.fit = fit_model(pr, free, effects, st);
+      auto refit_from = [&](const std::vector<double>& start) {  // a second local fit; the better one stays
+        ModelFit other = fit_model(pr, free, effects, start);
+        if (other.chi2 < c.fit.chi2) c.fit = std::move(other);
+      };
       // A response with a threshold (a sliding angle barely moved by a weak cohesion) has no slope at
       // the effect's zero: a fit that never left it is repeated from the library's weak start.
       bool stuck = true;
@@ -560,10 +564,7 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
       if (stuck) {
         std::vector<double> weak = st;
         for (std::size_t j = current.free.size(); j < free.size(); ++j) weak[j] = free[j].start;
-        if (weak != st) {
-          ModelFit other = fit_model(pr, free, effects, weak);
-          if (other.chi2 < c.fit.chi2) c.fit = std::move(other);
-        }
+        if (weak != st) refit_from(weak);
       }
       // Also from the config's starting point of the declared parameters when the current estimate
       // sits on a bound, where the missing mechanism may have pushed it: a local fit keeps the better one.
@@ -573,10 +574,7 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
         from_config[j] = config.calibrate[j].start;
         on_bound = on_bound || st[j] <= free[j].low || st[j] >= free[j].high;
       }
-      if (on_bound && from_config != st) {
-        ModelFit other = fit_model(pr, free, effects, from_config);
-        if (other.chi2 < c.fit.chi2) c.fit = std::move(other);
-      }
+      if (on_bound && from_config != st) refit_from(from_config);
       c.delta_aic = c.fit.aic - current.aic;
       c.delta_bic = c.fit.bic - current.bic;
       c.lr_p = stats::chi2_upper_tail(std::max(0.0, current.chi2 - c.fit.chi2), static_cast<double>(eff.parameters.size()));
