@@ -43,13 +43,15 @@ calib::LoopConfig rebound_config(const std::vector<std::string>& candidates = {}
   return calib::loop_config_from_json(j);
 }
 
-calib::MeasurementData rebound_data(const json& extra_truth, std::uint64_t noise_seed) {
+const json paper_drops = {50, 100, 200, 350, 500, 700, 1000};  // mm
+
+calib::MeasurementData rebound_data(const json& extra_truth, std::uint64_t noise_seed, const json& drops = paper_drops) {
   json params = seed_and_powder;
   params["seed-powder.restitution"] = 0.45;
   for (const auto& [k, v] : extra_truth.items()) params[k] = v;
   const json truth{{"schema", "demcal.truth/1"}, {"parameters", params}, {"tests", {{"rebound", {{"body", "sphere"}}}}},
                    {"units", {{"rebound_height", "mm"}, {"drop_height", "mm"}}},
-                   {"conditions", json::array({{{"test", "rebound"}, {"grid", {{"drop_height", {50, 100, 200, 350, 500, 700, 1000}}}}, {"replicates", 3}}})},
+                   {"conditions", json::array({{{"test", "rebound"}, {"grid", {{"drop_height", drops}}}, {"replicates", 3}}})},
                    {"noise", {{"relative", 0.02}, {"seed", noise_seed}}}};
   return calib::synthesize(calib::truth_config_from_json(truth), plain());
 }
@@ -75,7 +77,13 @@ void check_found(const calib::LoopResult& r, const std::string& effect, bool eve
   CHECK(std::any_of(before.structure.begin(), before.structure.end(), [](const auto& s) { return s.significant; }));
   REQUIRE(r.final_model.effects.size() == 1);
   CHECK(r.final_model.effects.front() == effect);
-  CHECK(r.ended_because == "residuals consistent with noise");
+  // The loop may go on past a lone lack-of-fit alarm (the replicates' spread smaller than their stated
+  // uncertainty, with χ² and every structure test passed), which alpha 0.05 raises on 1 in 20 data
+  // sets of the right model; no further candidate may then be adopted.
+  const auto& a = r.final_model;
+  const bool lone_lof_alarm = r.ended_because == "no candidate effect removes the remaining misfit" && a.chi2_p >= 0.05 && a.lof_p >= 0 &&
+                              a.lof_p < 0.05 && std::none_of(a.structure.begin(), a.structure.end(), [](const auto& s) { return s.significant; });
+  CHECK((r.ended_because == "residuals consistent with noise" || lone_lof_alarm));
   CHECK(chi2_dof(r.final_model) < 2.5);
   // Held out, the end conditions are extrapolations of the other six; still within the noise.
   CHECK(heldout_chi2_n(r.final_model) < 2.0);
@@ -119,6 +127,76 @@ TEST_CASE("closing the loop: undeclared speed-dependent restitution is found, an
     }
   CHECK(runner_up >= 1);
   CHECK(r.summary["rounds"][0]["candidates"].size() == r.rounds.front().candidates.size());
+}
+
+TEST_CASE("closing the loop: seed-powder adhesion is found from slow landings (rebound from 2 to 200 mm)") {
+  // JKR adhesion takes a share of a landing's energy that grows as the drop shrinks: the rebound ratio
+  // falls from 0.197 at 200 mm to 0.179 at 2 mm for 0.005 J/m² (0.201 at every height without it).
+  const auto data = rebound_data({{"seed-powder.surface_energy", 0.005}}, 15, {2, 5, 10, 20, 50, 100, 200});
+  const auto r = calib::run_loop(rebound_config(), data, plain());
+  report("adhesion", r);
+  check_found(r, "seed_powder_adhesion");
+  const auto& a = r.final_model;
+  const auto it = std::find_if(a.free.begin(), a.free.end(), [](const auto& f) { return f.name == "seed-powder.surface_energy"; });
+  REQUIRE(it != a.free.end());
+  const std::size_t j = static_cast<std::size_t>(it - a.free.begin());
+  MESSAGE(fmt::format("surface energy {:.4g} +- {:.2g} J/m2 (truth 0.005)", a.estimate[j], a.standard_error[j]));
+  CHECK(std::abs(a.estimate[j] - 0.005) < 3 * a.standard_error[j]);
+  // e(v) with k >= 0 raises slow rebounds and drag lowers fast ones: neither can stand in for adhesion.
+  for (const auto& c : r.rounds.front().candidates)
+    if (c.effect != "seed_powder_adhesion") CHECK(c.verdict.rfind("rejected", 0) == 0);
+}
+
+TEST_CASE("closing the loop: a constant offset of one test is reported as that test's, not fitted by an effect") {
+  // Rebound and sliding angle, the static friction fixed: the sliding angle is read 2 degrees off.
+  // Read high, adhesion raises the angle to fit it in-sample but predicts nothing held out; read low,
+  // no candidate can lower it. Either way the residuals differ between tests, and the report gives
+  // each test's offset.
+  const std::string dir = std::string(DEMCAL_SOURCE_DIR) + "/experiments/closing-the-loop/";
+  const auto config = calib::read_loop_config(dir + "config-two-tests.json");
+  json truth = json::parse(std::ifstream(dir + "truth-offset.json"));
+  for (double offset : {2.0, -2.0}) {
+    truth["conditions"][1]["offset"] = offset;
+    const auto data = calib::synthesize(calib::truth_config_from_json(truth), plain());
+    const auto r = calib::run_loop(config, data, plain());
+    report(fmt::format("incline offset {} deg", offset), r);
+    CHECK(r.final_model.effects.empty());
+    CHECK(r.ended_because == "no candidate effect explains the structure");
+    const auto& st = r.final_model.structure;
+    CHECK(std::any_of(st.begin(), st.end(), [](const auto& s) { return s.kind == "between tests" && s.significant; }));
+    const json& off = r.summary["metrics"]["after"]["offset"];
+    MESSAGE(fmt::format("offsets: incline {:.3f} +- {:.3f} deg, rebound {:.4f} +- {:.4f} mm", off["incline"]["mean"].get<double>(),
+                        off["incline"]["standard_error"].get<double>(), off["rebound"]["mean"].get<double>(), off["rebound"]["standard_error"].get<double>()));
+    CHECK(std::abs(off["incline"]["mean"].get<double>() - offset) < 3 * off["incline"]["standard_error"].get<double>());
+    CHECK(std::abs(off["rebound"]["mean"].get<double>()) < 3 * off["rebound"]["standard_error"].get<double>());
+    if (offset > 0) {
+      const auto& cands = r.rounds.front().candidates;
+      const auto adhesion = std::find_if(cands.begin(), cands.end(), [](const auto& c) { return c.effect == "seed_powder_adhesion"; });
+      REQUIRE(adhesion != cands.end());
+      CHECK(adhesion->delta_aic < -10);  // in-sample it would pass ...
+      CHECK(adhesion->verdict.find("held-out") != std::string::npos);  // ... held out it does not
+    }
+  }
+}
+
+TEST_CASE("truth: an offset is added to every replicate of its conditions, and the stated uncertainty ignores it") {
+  json params = seed_and_powder;
+  params["seed-powder.restitution"] = 0.45;
+  json truth{{"schema", "demcal.truth/1"}, {"parameters", params}, {"tests", {{"rebound", {{"body", "sphere"}}}}}, {"units", {{"rebound_height", "mm"}}},
+             {"conditions", json::array({{{"test", "rebound"}, {"replicates", 4}}, {{"test", "rebound"}, {"replicates", 4}, {"offset", 3.0}}})},
+             {"noise", {{"relative", 0.01}, {"seed", 3}}}};
+  const auto d = calib::synthesize(calib::truth_config_from_json(truth), plain());
+  REQUIRE(d.records.size() == 2);
+  const auto plain_truth = [&] {
+    json t = truth;
+    t["conditions"][1].erase("offset");
+    return calib::synthesize(calib::truth_config_from_json(t), plain());
+  }();
+  for (std::size_t k = 0; k < 4; ++k) CHECK(d.records[1].replicates[k] - plain_truth.records[1].replicates[k] == doctest::Approx(0.003));
+  CHECK(d.records[1].uncertainty == doctest::Approx(plain_truth.records[1].uncertainty));
+  CHECK(d.records[0].value == doctest::Approx(plain_truth.records[0].value));
+  truth["conditions"][1]["offset"] = "3 mm";
+  CHECK_THROWS_WITH_AS(calib::truth_config_from_json(truth), doctest::Contains("conditions[1].offset"), core::InputError);
 }
 
 TEST_CASE("closing the loop: two undeclared effects at once are both found, in either order") {

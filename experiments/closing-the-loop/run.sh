@@ -16,6 +16,8 @@ run restitution truth-restitution.json config.json
 run none truth-none.json config.json
 run drag-not-a-candidate truth-drag.json config-no-drag.json
 run moisture truth-moisture.json config-incline.json
+run adhesion truth-adhesion.json config.json
+run offset truth-offset.json config-two-tests.json
 # The real seed clump (4 random orientations per run, the same at every parameter value).
 run drag-seed truth-drag-seed.json config-seed.json
 run restitution-seed truth-restitution-seed.json config-seed.json

@@ -403,12 +403,16 @@ std::string pval(double p) { return std::isnan(p) ? "-" : p < 1e-4 ? "<0.0001" :
 
 struct ErrorMetrics {
   std::map<std::string, double> rmse;  // per test, display units
+  // Per test, the weighted mean of measured − model, Σ(y − ŷ)/u² / Σ1/u², and its standard error
+  // 1/√Σ1/u² (display units): the offset that a between-tests difference stands for.
+  std::map<std::string, std::pair<double, double>> offset;
   double max_relative = 0, chi2_per_point = 0;
 };
 
 ErrorMetrics metrics(const MeasurementData& d, const std::vector<double>& y, const std::vector<std::string>& response_of) {
   ErrorMetrics e;
   std::map<std::string, std::pair<double, int>> acc;
+  std::map<std::string, std::pair<double, double>> weighted;  // Σ(y − ŷ)/u², Σ1/u²
   int n = 0;
   for (std::size_t i = 0; i < d.records.size(); ++i) {
     if (std::isnan(y[i])) continue;
@@ -416,11 +420,15 @@ ErrorMetrics metrics(const MeasurementData& d, const std::vector<double>& y, con
     const double f = per_si(d, response_of[i]);
     acc[r.test].first += std::pow((r.value - y[i]) * f, 2);
     acc[r.test].second += 1;
+    const double w = 1 / std::pow(r.uncertainty * f, 2);
+    weighted[r.test].first += (r.value - y[i]) * f * w;
+    weighted[r.test].second += w;
     e.max_relative = std::max(e.max_relative, std::abs(r.value - y[i]) / std::abs(r.value));
     e.chi2_per_point += std::pow((r.value - y[i]) / r.uncertainty, 2);
     ++n;
   }
   for (const auto& [t, a] : acc) e.rmse[t] = std::sqrt(a.first / a.second);
+  for (const auto& [t, w] : weighted) e.offset[t] = {w.first / w.second, 1 / std::sqrt(w.second)};
   if (n > 0) e.chi2_per_point /= n;
   return e;
 }
@@ -597,7 +605,8 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
         best = static_cast<int>(round.candidates.size()) - 1;
     }
     if (best < 0) {
-      result.ended_because = "no candidate effect explains the structure";
+      // Without flagged structure what is left is a misfit of the χ² or lack-of-fit test alone.
+      result.ended_because = flagged ? "no candidate effect explains the structure" : "no candidate effect removes the remaining misfit";
       result.rounds.push_back(round);
       break;
     }
@@ -656,10 +665,13 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
   core::ReportSection ba;
   ba.title = "Error before and after";
   core::ReportTable t{"Declared model vs final model", {"metric", "before", "after"}, {}};
-  for (const auto& [test, v] : b_in.rmse) {
-    std::string unit = "SI";
+  auto unit_of = [&](const std::string& test) {
     for (std::size_t i = 0; i < data.records.size(); ++i)
-      if (data.records[i].test == test && data.units.count(pr.response_of[i])) unit = data.units.at(pr.response_of[i]);
+      if (data.records[i].test == test && data.units.count(pr.response_of[i])) return data.units.at(pr.response_of[i]);
+    return std::string("SI");
+  };
+  for (const auto& [test, v] : b_in.rmse) {
+    const std::string unit = unit_of(test);
     t.rows.push_back({fmt::format("RMSE {} in-sample ({})", test, unit), g4(v), g4(a_in.rmse.at(test))});
     if (b_out.rmse.count(test) && a_out.rmse.count(test))
       t.rows.push_back({fmt::format("RMSE {} held-out ({})", test, unit), g4(b_out.rmse.at(test)), g4(a_out.rmse.at(test))});
@@ -670,10 +682,23 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
   t.rows.push_back({"chi2/n held-out", g4(b_out.chi2_per_point), g4(a_out.chi2_per_point)});
   ba.tables.push_back(t);
   ba.notes.push_back("The loop ended because: " + result.ended_because + ".");
-  if (result.ended_because != "residuals consistent with noise")
-    for (const auto& s : current.structure)
-      if (s.significant)
+  if (result.ended_because != "residuals consistent with noise") {
+    ba.notes.push_back(fmt::format("Misfit left: chi2 {:.4g} on {} dof (p {}){}.", current.chi2, current.n - current.k, pval(current.chi2_p),
+                                   current.lof_p < 0 ? "" : fmt::format(", lack of fit against the replicates F {:.3g} (p {})", current.lof_f, pval(current.lof_p))));
+    for (const auto& s : current.structure) {
+      if (!s.significant) continue;
+      if (s.kind != "between tests") {
         ba.notes.push_back(fmt::format("Unexplained structure: {} of the {} residuals against {} (p {} after Holm).", s.kind, s.test, s.covariate, pval(s.p_adjusted)));
+        continue;
+      }
+      ba.notes.push_back(fmt::format("Unexplained structure: the residuals differ between tests (p {} after Holm).", pval(s.p_adjusted)));
+      std::vector<std::string> per_test;
+      for (const auto& [test, o] : a_in.offset) per_test.push_back(fmt::format("{} {:.4g} +- {:.2g} {}", test, o.first, o.second, unit_of(test)));
+      ba.notes.push_back(fmt::format("Measured minus model, weighted mean per test: {}. A test whose readings sit off the model by a constant no "
+                                     "effect explains points to that test: an instrument's zero, a protocol the model does not share, or "
+                                     "a fixed parameter that only it depends on.", fmt::join(per_test, "; ")));
+    }
+  }
   rep.sections.push_back(ba);
 
   json& sm = result.summary;
@@ -692,9 +717,14 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
   }
   sm["before"] = fit_json(pr, first);
   sm["after"] = fit_json(pr, current);
-  sm["metrics"] = {{"before", {{"rmse", b_in.rmse}, {"max_relative", b_in.max_relative}, {"chi2_dof", first.chi2 / std::max(1, first.n - first.k)},
+  auto offsets_json = [](const ErrorMetrics& e) {
+    json o = json::object();
+    for (const auto& [test, v] : e.offset) o[test] = {{"mean", v.first}, {"standard_error", v.second}};
+    return o;
+  };
+  sm["metrics"] = {{"before", {{"rmse", b_in.rmse}, {"offset", offsets_json(b_in)}, {"max_relative", b_in.max_relative}, {"chi2_dof", first.chi2 / std::max(1, first.n - first.k)},
                                {"heldout_rmse", b_out.rmse}, {"heldout_max_relative", b_out.max_relative}, {"heldout_chi2_n", b_out.chi2_per_point}}},
-                   {"after", {{"rmse", a_in.rmse}, {"max_relative", a_in.max_relative}, {"chi2_dof", current.chi2 / std::max(1, current.n - current.k)},
+                   {"after", {{"rmse", a_in.rmse}, {"offset", offsets_json(a_in)}, {"max_relative", a_in.max_relative}, {"chi2_dof", current.chi2 / std::max(1, current.n - current.k)},
                               {"heldout_rmse", a_out.rmse}, {"heldout_max_relative", a_out.max_relative}, {"heldout_chi2_n", a_out.chi2_per_point}}}};
   sm["model_evaluations"] = pr.evaluations;
   sm["runs_made"] = pr.runs_made;

@@ -33,7 +33,7 @@ TruthConfig truth_config_from_json(const json& j) {
   for (std::size_t k = 0; k < j["conditions"].size(); ++k) {
     const json& c = j["conditions"][k];
     const std::string f = fmt::format("conditions[{}]", k);
-    core::check_keys(c, f, {"test", "grid", "replicates"});
+    core::check_keys(c, f, {"test", "grid", "replicates", "offset"});
     TruthConditions tc;
     tc.test = core::required_text(c, "test", f);
     lab::make_virtual_test(tc.test, t.test_configs.count(tc.test) ? t.test_configs.at(tc.test) : json::object());
@@ -49,6 +49,10 @@ TruthConfig truth_config_from_json(const json& j) {
       const long long r = core::get_as<long long>(c["replicates"], f + ".replicates");
       core::require_in_range(f + ".replicates", r, 1, 1000);
       tc.replicates = static_cast<int>(r);
+    }
+    if (c.contains("offset")) {
+      tc.offset = core::get_as<double>(c["offset"], f + ".offset");
+      core::require_in_range(f + ".offset", tc.offset, -1e9, 1e9);
     }
     t.conditions.push_back(tc);
   }
@@ -82,6 +86,7 @@ MeasurementData synthesize(const TruthConfig& truth, const BatchRunner& runner) 
   for (const auto& p : truth.parameters) params.set(p);
   std::vector<RunRequest> reqs;
   std::vector<std::string> responses;
+  std::vector<double> offsets;  // per record, in the response's display unit
   for (const auto& tc : truth.conditions) {
     // Every combination of the grid, the first condition varying slowest.
     std::vector<std::map<std::string, double>> combos{{}};
@@ -104,6 +109,7 @@ MeasurementData synthesize(const TruthConfig& truth, const BatchRunner& runner) 
       d.records.push_back(r);
       reqs.push_back(record_request(routing, r, params));
       responses.push_back(test->responses().front());
+      offsets.push_back(tc.offset);
     }
   }
   const auto out = runner(reqs);
@@ -112,13 +118,14 @@ MeasurementData synthesize(const TruthConfig& truth, const BatchRunner& runner) 
     auto& r = d.records[i];
     const double y = out[i].value(responses[i]);
     const double abs_si = truth.absolute_noise / per_si(d, responses[i]);
+    const double offset_si = offsets[i] / per_si(d, responses[i]);
     const double sd = std::sqrt(std::pow(truth.relative_noise * y, 2) + abs_si * abs_si);
     double mean = 0;
     for (auto& rep : r.replicates) {
       const double z1 = lab::standard_normal(truth.noise_seed * 0x9E3779B97F4A7C15ULL + 2 * counter);
       const double z2 = lab::standard_normal(truth.noise_seed * 0x9E3779B97F4A7C15ULL + 2 * counter + 1);
       ++counter;
-      rep = y * (1 + truth.relative_noise * z1) + abs_si * z2;
+      rep = y * (1 + truth.relative_noise * z1) + abs_si * z2 + offset_si;
       mean += rep / static_cast<double>(r.replicates.size());
     }
     r.value = mean;

@@ -1,6 +1,7 @@
 // demcal loop config.json measurements.json: fit the declared model to measured records, find the
 // structure in its residuals and the missing physical effect; demcal synth truth.json: measured
 // records from a truth model with an effect the calibration does not declare.
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fmt/format.h>
@@ -61,6 +62,10 @@ std::vector<std::string> residual_plots(const nlohmann::json& summary, const std
         a.x.push_back(name == "prediction" ? after[i]["predicted"].get<double>() : after[i]["conditions"][name].get<double>());
         a.y.push_back(after[i]["residual"]);
       }
+      // One distinct x (a test at one condition) makes no plot against it; the report lists its residuals.
+      if (b.x.empty()) continue;
+      const auto same = [x0 = b.x.front()](double x) { return x == x0; };
+      if (std::all_of(b.x.begin(), b.x.end(), same) && std::all_of(a.x.begin(), a.x.end(), same)) continue;
       p.series = {b, a};
       p.horizontal_lines = {-2, 0, 2};
       p.horizontal_label = "0 and +-2";

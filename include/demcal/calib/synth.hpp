@@ -1,7 +1,8 @@
 // Synthetic measurements from a truth model: the DEM with parameters (effects included) that a
 // calibration config need not declare, run at chosen conditions, with replicate noise
-// y_k = y_true·(1 + σ_rel·z) + σ_abs·z', z, z' ~ N(0, 1) from a stated seed; each record states the
-// uncertainty of its mean, u = √((σ_rel·y_true)² + σ_abs²)/√n, as a lab would.
+// y_k = y_true·(1 + σ_rel·z) + σ_abs·z' + b, z, z' ~ N(0, 1) from a stated seed, b a systematic
+// offset of one set of conditions (an instrument's zero); each record states the uncertainty of its
+// mean, u = √((σ_rel·y_true)² + σ_abs²)/√n, as a lab would, unaware of b.
 #pragma once
 #include <cstdint>
 #include <map>
@@ -21,6 +22,7 @@ struct TruthConditions {
   std::string test;
   std::map<std::string, std::vector<double>> grid;  // condition → values (display units); all combinations
   int replicates = 3;
+  double offset = 0;  // b, added to every replicate, in the response's display unit
 };
 
 struct TruthConfig {
@@ -35,7 +37,7 @@ struct TruthConfig {
 };
 
 // Strict parse of {"schema": "demcal.truth/1", "profile", "seed", "parameters": {name: SI value},
-// "tests": {...}, "units": {...}, "conditions": [{"test", "grid": {name: [values]}, "replicates"}],
+// "tests": {...}, "units": {...}, "conditions": [{"test", "grid": {name: [values]}, "replicates", "offset"}],
 // "noise": {"relative", "absolute", "seed"}}; InputErrors name the field.
 TruthConfig truth_config_from_json(const nlohmann::json& j);
 TruthConfig read_truth_config(const std::string& path);
