@@ -167,6 +167,23 @@ void System::add_plane_walls(std::size_t i, Vec3& f, Vec3& t, double& worst, std
   }
 }
 
+// The history of this contact at the last step: on the same triangle, or else on a triangle of the
+// same mesh that no contact of this step is on, whose normal was within mesh_smooth_angle of this one.
+ContactHistory System::carried_mesh_history(const std::vector<MeshContactState>& hist, const MeshContactState& now,
+                                            const std::vector<MeshContact>& contacts) {
+  static const double min_cos = std::cos(mesh_smooth_angle);
+  const MeshContactState* best = nullptr;
+  double best_cos = min_cos;
+  for (const auto& h : hist) {
+    if (h.mesh != now.mesh) continue;
+    if (h.triangle == now.triangle) return h.history;
+    const bool still_touched = std::any_of(contacts.begin(), contacts.end(), [&](const MeshContact& c) { return c.triangle == static_cast<int>(h.triangle); });
+    const double c = h.normal.dot(now.normal);
+    if (!still_touched && c >= best_cos) best = &h, best_cos = c;
+  }
+  return best ? best->history : ContactHistory{};
+}
+
 void System::add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& worst, std::size_t& count) {
   const std::size_t nm = meshes_.size();
   const double ri = radius_[i];
@@ -186,12 +203,12 @@ void System::add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& worst, s
     const double len = mesh_jkr_len_[i * nm + k];
     const double range = -jkr::scaled_gap_min * len;
     std::vector<MeshContactState> kept;
-    for (const MeshContact& mc : mw.mesh.sphere_contacts(x_[i], ri, range)) {
+    const auto contacts = mw.mesh.sphere_contacts(x_[i], ri, range);
+    for (const MeshContact& mc : contacts) {
       const double overlap = ri - mc.distance;
       if (!(overlap > jkr::scaled_gap_min * len)) continue;
-      MeshContactState state{static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(mc.triangle), ContactHistory{}};
-      for (const auto& h : hist)
-        if (h.mesh == state.mesh && h.triangle == state.triangle) state.history = h.history;
+      MeshContactState state{static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(mc.triangle), ContactHistory{}, mc.normal};
+      state.history = carried_mesh_history(hist, state, contacts);
       worst = std::max(worst, overlap / ri);
       const ContactInput in = wall_contact_input(i, mc.normal, overlap, rigid_velocity(mw, mc.point), len);
       ContactOutput out;

@@ -7,7 +7,6 @@
 #include <fmt/format.h>
 #include <fstream>
 #include <map>
-#include <set>
 #include <sstream>
 
 #include "demcal/core/error.hpp"
@@ -75,6 +74,9 @@ TriangleMesh::TriangleMesh(const std::vector<std::array<Vector3d, 3>>& triangles
     faces_.push_back(f);
   }
   if (faces_.empty()) throw InputError("mesh", "every triangle is degenerate (zero area)");
+  vertex_triangles_.assign(vertices_.size(), {});
+  for (std::size_t t = 0; t < faces_.size(); ++t)
+    for (int v : faces_[t]) vertex_triangles_[static_cast<std::size_t>(v)].push_back(static_cast<int>(t));
 }
 
 TriangleMesh TriangleMesh::read_stl(const std::string& path, double scale) {
@@ -248,37 +250,37 @@ std::vector<MeshContact> TriangleMesh::sphere_contacts(const Vector3d& centre, d
     const double d = (centre - cp.point).norm();
     if (d < reach && d > 0) raw.push_back({t, cp, d});
   }
+  // An edge or vertex point p of triangle T lies on every triangle N sharing that edge or vertex, so
+  // N's closest point q is p (the same contact) or a nearer one. T is dropped when a sharing N has
+  // another q, or the same and is listed first; any triangle is dropped when one listed before it
+  // reports the same point (at a shared point the triangles call it face, edge or vertex by
+  // round-off). Points are compared, not distances: near a vertex the distances differ only at
+  // second order in the offset. This leaves one contact on a flat or convex patch, the nearest point
+  // of the surface, and keeps the faces of a concave corner, which share no point.
+  const double same = 1e-9 * reach;
+  const auto closest_of = [&](int tri) -> const Raw* {
+    for (const auto& r : raw)
+      if (r.tri == tri) return &r;
+    return nullptr;
+  };
+  const auto shadowed = [&](const Raw& r) {
+    for (const auto& o : raw)
+      if (o.tri < r.tri && (o.cp.point - r.cp.point).norm() <= same) return true;
+    if (r.cp.feature == MeshFeature::face) return false;
+    const auto& f = faces_[r.tri];
+    const int u = f[r.cp.local_index];
+    const int v = r.cp.feature == MeshFeature::edge ? f[(r.cp.local_index + 1) % 3] : u;
+    for (int n : vertex_triangles_[static_cast<std::size_t>(u)]) {
+      const auto& g = faces_[n];
+      if (n == r.tri || (v != u && std::find(g.begin(), g.end(), v) == g.end())) continue;  // not sharing the edge
+      const Raw* o = closest_of(n);
+      if (o && (o->cp.point - r.cp.point).norm() > same) return true;
+    }
+    return false;
+  };
   std::vector<MeshContact> out;
-  std::set<int> face_vertices;                  // of triangles touching with their face
-  std::set<std::pair<int, int>> face_edges, used_edges;
-  std::set<int> used_vertices;
-  const auto edge = [&](int tri, int i) {
-    const int u = faces_[tri][i], v = faces_[tri][(i + 1) % 3];
-    return std::make_pair(std::min(u, v), std::max(u, v));
-  };
-  const auto emit = [&](const Raw& r) {
-    out.push_back({r.tri, r.cp.feature, r.cp.point, (centre - r.cp.point) / r.dist, r.dist});
-  };
   for (const auto& r : raw)
-    if (r.cp.feature == MeshFeature::face) {
-      emit(r);
-      for (int i = 0; i < 3; ++i) face_vertices.insert(faces_[r.tri][i]), face_edges.insert(edge(r.tri, i));
-    }
-  for (const auto& r : raw)
-    if (r.cp.feature == MeshFeature::edge) {
-      const auto e = edge(r.tri, r.cp.local_index);
-      if (face_edges.count(e) || !used_edges.insert(e).second) continue;
-      emit(r);
-    }
-  for (const auto& r : raw)
-    if (r.cp.feature == MeshFeature::vertex) {
-      const int v = faces_[r.tri][r.cp.local_index];
-      if (face_vertices.count(v) || !used_vertices.insert(v).second) continue;
-      bool on_used_edge = false;
-      for (const auto& e : used_edges) on_used_edge = on_used_edge || e.first == v || e.second == v;
-      if (on_used_edge) continue;
-      emit(r);
-    }
+    if (!shadowed(r)) out.push_back({r.tri, r.cp.feature, r.cp.point, (centre - r.cp.point) / r.dist, r.dist});
   return out;
 }
 

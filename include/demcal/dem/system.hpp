@@ -64,8 +64,14 @@ struct PlaneWall {
 };
 
 // Triangle-mesh wall (a funnel, a cylinder, a shaped plate), moving rigidly like a PlaneWall. Each
-// physical contact (face, shared edge or vertex) is one contact; its tangential history is kept per
-// (mesh, triangle) and restarts when the contact passes onto another triangle.
+// physical contact (face, shared edge or vertex) is one contact; its history (tangential spring,
+// JKR state) is kept per (mesh, triangle) and follows the contact onto the next triangle when the
+// normal turns by less than mesh_smooth_angle in a step (the contact slid across, not a new one).
+// A mesh contact whose normal turned by less than this in one step onto another triangle is the
+// same contact [rad]: a contact rolling across a flat edge turns by 0, one across a 64-gon's edge by
+// at most 0.1 over many steps, while a new contact elsewhere on the mesh faces another way.
+inline constexpr double mesh_smooth_angle = 0.1;
+
 struct MeshWall {
   TriangleMesh mesh;
   std::size_t material = 0;
@@ -429,7 +435,10 @@ private:
   struct MeshContactState {
     std::uint32_t mesh, triangle;
     ContactHistory history;
+    Vec3 normal = Vec3::Zero();  // at the last step, to recognise the contact on the next triangle
   };
+  static ContactHistory carried_mesh_history(const std::vector<MeshContactState>& hist, const MeshContactState& now,
+                                             const std::vector<MeshContact>& contacts);
   std::vector<MeshWall> meshes_;
   std::vector<std::pair<Vec3, Vec3>> mesh_box_;
   std::vector<std::vector<MeshContactState>> mesh_hist_;

@@ -55,8 +55,8 @@ public:
   void rotate(const Eigen::Vector3d& origin, const Eigen::Vector3d& axis, double angle);
 
   // Contacts of a sphere (centre, radius) within `range` beyond touching, each physical contact
-  // once: face contacts first; an edge or vertex contact is dropped when a triangle holding that
-  // edge or vertex already touches with its face, or the same edge/vertex was already counted.
+  // once: every face contact, and an edge or vertex contact unless a triangle sharing that edge or
+  // vertex is nearer (one contact on a flat or convex patch, however many triangles meet there).
   // Uses the search grid of prepare() when it covers radius + range, else tests every triangle.
   std::vector<MeshContact> sphere_contacts(const Eigen::Vector3d& centre, double radius, double range = 0) const;
   // Bins the triangles on a grid of cells no smaller than `reach` (the largest radius + range);
@@ -67,6 +67,7 @@ public:
 private:
   std::vector<Eigen::Vector3d> vertices_;
   std::vector<std::array<int, 3>> faces_;
+  std::vector<std::vector<int>> vertex_triangles_;  // the triangles holding each vertex
   std::size_t dropped_degenerate_ = 0;
   // Search grid: triangles listed in every cell their bounding box touches.
   double cell_ = 0;
