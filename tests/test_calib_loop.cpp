@@ -212,8 +212,9 @@ TEST_CASE("closing the loop: two undeclared effects at once are both found, in e
 }
 
 TEST_CASE("closing the loop: data of the declared model get no effect, over several noise seeds") {
-  for (std::uint64_t seed : {21, 22, 23}) {
-    const auto data = rebound_data(json::object(), seed);
+  // Seeds 21-23 on the paper's drop heights, 24 on the slow landings where adhesion would show.
+  for (std::uint64_t seed : {21, 22, 23, 24}) {
+    const auto data = seed == 24 ? rebound_data(json::object(), seed, {2, 5, 10, 20, 50, 100, 200}) : rebound_data(json::object(), seed);
     const auto r = calib::run_loop(rebound_config(), data, plain());
     report(fmt::format("null, seed {}", seed), r);
     CHECK(r.final_model.effects.empty());
