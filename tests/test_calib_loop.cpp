@@ -278,6 +278,12 @@ TEST_CASE("loop and truth configs: bad input names the field") {
   const json truth{{"schema", "demcal.truth/1"}, {"parameters", {{"seed.density", 1279}}},
                    {"conditions", json::array({{{"test", "rebound"}}})}};
   CHECK_THROWS_WITH_AS(calib::truth_config_from_json(truth), doctest::Contains("noise"), core::InputError);
+  json huge = truth;
+  huge["noise"] = {{"relative", 0.01}};
+  json many = json::array();
+  for (int k = 0; k < 101; ++k) many.push_back(0.05 + 0.001 * k);
+  huge["conditions"][0]["grid"] = {{"drop_height", many}, {"impact_steps", many}};
+  CHECK_THROWS_WITH_AS(calib::truth_config_from_json(huge), doctest::Contains("10201 combinations"), core::InputError);
 }
 
 TEST_CASE("measurements: the docs' example reads its values in the unit it states; a value without a stated unit is refused") {

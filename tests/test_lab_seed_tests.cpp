@@ -174,3 +174,33 @@ TEST_CASE("seed tests: registry, factors and bad configs name the field") {
   std::erase_if(missing.parameters, [](const core::Parameter& p) { return p.name == "seed-powder.restitution"; });
   CHECK_THROWS_AS(ReboundTest().run(missing, quick()), core::InputError);
 }
+
+TEST_CASE("a run whose cost exceeds the limit is refused before it starts, with the estimate") {
+  // A shear modulus of 1e308 Pa makes the Rayleigh step ~1e-157 s: without the bound the rebound
+  // would run for ever; with it, the error comes at once and names the limit.
+  // (The quick profile softens the incline's and rolling's materials, so those are refused at the paper's.)
+  const auto stiff = with("seed.shear_modulus", 1e308);
+  for (const std::string name : {"rebound", "incline", "rolling"}) {
+    CAPTURE(name);
+    RunOptions o = quick();
+    if (name != "rebound") o.profile = "paper";
+    try {
+      make_virtual_test(name)->run(stiff, o);
+      FAIL("expected an InputError");
+    } catch (const core::InputError& e) {
+      CHECK(e.field() == "max_particle_steps");
+      CHECK(std::string(e.what()).find("particle-steps, above the limit 1e+11") != std::string::npos);
+    }
+  }
+  // The estimate is an upper bound: the paper's set at the quick profile is far inside the default,
+  // and refused by a limit below its own estimate.
+  RunOptions tight = quick();
+  tight.max_particle_steps = 1e6;
+  CHECK_THROWS_WITH_AS(make_virtual_test("incline")->run(paper_set(), tight), doctest::Contains("above the limit 1e+06"), core::InputError);
+  tight.max_particle_steps = 1e11;
+  CHECK_NOTHROW(require_affordable("x", 1.0, 1e-6, 1e5, tight));
+  CHECK_THROWS_AS(require_affordable("x", 1.0, 1e-6, 1.0000001e5, tight), core::InputError);
+  CHECK_THROWS_AS(require_affordable("x", 0.0, 0.0, 1, tight), core::InputError);  // 0/0: no estimate
+  tight.max_particle_steps = 0;
+  CHECK_THROWS_WITH_AS(tight.validate(), doctest::Contains("max_particle_steps"), core::InputError);
+}

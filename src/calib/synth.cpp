@@ -45,6 +45,10 @@ TruthConfig truth_config_from_json(const json& j) {
           tc.grid[name].push_back(core::get_as<double>(vals[v], fmt::format("{}.grid.{}[{}]", f, name, v)));
       }
     }
+    double combinations = 1;
+    for (const auto& [name, values] : tc.grid) combinations *= static_cast<double>(values.size());
+    if (combinations > max_truth_runs)
+      throw InputError(f + ".grid", fmt::format("has {:.0f} combinations, each a DEM run; at most {:.0f}", combinations, max_truth_runs));
     if (c.contains("replicates")) {
       const long long r = core::get_as<long long>(c["replicates"], f + ".replicates");
       core::require_in_range(f + ".replicates", r, 1, 1000);

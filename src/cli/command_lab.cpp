@@ -201,6 +201,9 @@ void add_lab_command(CLI::App& app) {
   cmd->add_option("--config", a->config, "JSON file with the test's settings (keys: see README)");
   cmd->add_option("--seed", a->options.seed, "seed of every random choice of the run")->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->add_option("--profile", a->options.profile, "quick | paper")->capture_default_str();
+  cmd->add_option("--max-particle-steps", a->options.max_particle_steps, "refuse a run whose estimated steps x particles exceed this")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1e18));
   cmd->add_option("--vtk", a->options.vtk_dir, "directory for snapshots / images where the test writes them");
   cmd->add_flag("--json", a->json, "print the result as JSON");
   cmd->add_option("--plots", a->plots, "directory for the figures of tests that draw them (mixing, suspension)");
@@ -300,6 +303,9 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("--csv", a->csv, "also write the runs as CSV (x, y in display units)");
   cmd->add_option("--seed", a->options.seed, "seed of every run")->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->add_option("--profile", a->options.profile, "quick | paper")->capture_default_str();
+  cmd->add_option("--max-particle-steps", a->options.max_particle_steps, "refuse a run whose estimated steps x particles exceed this")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1e18));
   cmd->callback([a] {
     core::ParameterSet base = load_parameters(a->params, a->paper, a->data);
     for (const auto& o : a->overrides) apply_override(base, o);

@@ -141,6 +141,7 @@ Responses MixingTest::evaluate(const core::ParameterSet& params, const std::vect
                                      quick ? "mixing.powder_quick" : "mixing.powder_paper"))
       s.add_sphere(dem::SphereSpec{p, Vec3::Zero(), Vec3::Zero(), parcel_d / 2, powder_m});
     s.set_time_step_fraction(lab_time_step_fraction);
+    require_affordable("mixing", duration, s.time_step(), static_cast<double>(s.size()), o);
 
     // Gas box around the pot; cells outside r(z) are solid, the distributor is the inlet, the screen the outlet.
     const double R = pot.max_radius(), cell = config_.cell_size;

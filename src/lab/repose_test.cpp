@@ -184,6 +184,9 @@ Responses ReposeTest::evaluate(const core::ParameterSet& params, const std::vect
   const double t_rayleigh = dem::rayleigh_time(r_min, powder);
   const double dt = lab_time_step_fraction * t_rayleigh;
   sys.set_time_step(dt);
+  // As many parcels as the pour's mass in the smallest ones, for the whole time limit.
+  const double smallest_parcel = powder.density * 4.0 / 3.0 * std::numbers::pi * r_min * r_min * r_min;
+  require_affordable("repose", pour.time_limit, dt, pour.powder_mass / smallest_parcel, options);
 
   const double plate_radius = 0.5 * c.geometry.base_plate_diameter;
   dem::PlaneWall plate;

@@ -244,6 +244,8 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
     // steps; free flight keeps the Rayleigh step.
     const double free_dt = s.time_step();
     const double impact_dt = std::min(free_dt, impact_duration(s, std::sqrt(2 * g * config_.drop_height)) / config_.impact_steps);
+    // Bounded as if every orientation's whole run took the fine step.
+    require_affordable("rebound", (fall_time + 0.5) * static_cast<double>(n), impact_dt, static_cast<double>(s.size()), o);
     const double reach = sphere ? sphere_radius : bounding_radius();
     std::vector<double> t{0}, z{height()};
     bool touched = false;
@@ -348,6 +350,7 @@ Responses InclineTest::evaluate(const core::ParameterSet& params, const std::vec
   c.position = s.wall(0).normal * (plate_surface(config_.plate) + flat_rest_height() + 1e-6);
   s.add_clump(seed_template(), c);
   s.set_time_step_fraction(lab_time_step_fraction);
+  require_affordable("incline", config_.settle_time + (config_.max_angle - start) / rate, s.time_step(), static_cast<double>(s.size()), o);
   long steps = std::lround(config_.settle_time / s.time_step());
   s.run(steps);
   const Vec3 settled = s.body_position(0);
@@ -463,6 +466,7 @@ Responses RollingTest::evaluate(const core::ParameterSet& params, const std::vec
                  incline_normal * (surface - lowest_offset(Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Vec3::UnitZ())) * across) + 1e-6);
     s.add_clump(seed_template(), c);
     s.set_time_step_fraction(lab_time_step_fraction);
+    require_affordable("rolling", config_.time_limit * static_cast<double>(n), s.time_step(), static_cast<double>(s.size()), o);
     const long every = std::max(1L, std::lround(config_.sample_interval / s.time_step()));
     std::vector<double> t{0};
     std::vector<Vec3> pos{s.body_position(0)};

@@ -18,6 +18,9 @@ namespace demcal::calib {
 
 inline constexpr const char* truth_schema = "demcal.truth/1";
 
+// A truth's grid of conditions is a DEM run per combination: more than this is refused before any runs.
+inline constexpr double max_truth_runs = 10000;
+
 struct TruthConditions {
   std::string test;
   std::map<std::string, std::vector<double>> grid;  // condition → values (display units); all combinations

@@ -29,13 +29,24 @@ struct Responses {
 // The fidelity profiles every test offers: "quick" (documented reductions) and "paper".
 const std::vector<std::string>& run_profiles();
 
+// A run's cost is bounded before it starts: W = (T/Δt)·N particle-steps for at most T simulated
+// seconds at time step Δt with N particles. The default is about 1.6 h of one core at the kernel's
+// ~1.7·10⁷ particle-steps/s; a paper-profile repose run needs ~3·10⁹.
+inline constexpr double default_max_particle_steps = 1e11;
+
 struct RunOptions {
   std::string profile = "quick";
   std::uint64_t seed = 1;   // every random choice of a run derives from this
   std::string vtk_dir;      // empty: write no VTK snapshots
+  double max_particle_steps = default_max_particle_steps;  // W above this is refused before the run
 
-  void validate() const;    // InputError("profile", ...) unless profile is in run_profiles()
+  // InputError("profile", ...) unless profile is in run_profiles(); max_particle_steps in [1, 1e18].
+  void validate() const;
 };
+
+// InputError naming max_particle_steps, with the estimate and what sets it, when a run of `test`
+// simulating up to `simulated_time` [s] at `time_step` [s] with `particles` would exceed the limit.
+void require_affordable(const std::string& test, double simulated_time, double time_step, double particles, const RunOptions& options);
 
 // A virtual lab test. Callers use run(); implementations override evaluate(). The split keeps the
 // checks every test needs (valid options, every factor present, every declared response returned
