@@ -1,0 +1,84 @@
+// What the campaign's stage sources (campaign*.cpp) share: the report helpers and the Chain that runs the stages.
+//
+// The Chain's members are defined by stage: the shared run machinery and the driver in campaign.cpp,
+// one file per stage (campaign_single_factor, _screening, _joint, _verification), the final table in
+// campaign_report.cpp. Private to src/calib: not part of the library's API.
+#pragma once
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "demcal/calib/campaign.hpp"
+#include "demcal/core/error.hpp"
+#include "demcal/core/parameter_set.hpp"
+#include "demcal/core/report.hpp"
+#include "demcal/doe/coding.hpp"
+#include "demcal/stats/anova.hpp"
+#include "demcal/stats/response_model.hpp"
+#include "demcal/stats/uncertainty.hpp"
+
+namespace demcal::calib::detail {
+
+using core::InputError;
+using nlohmann::json;
+
+// ---- report helpers (campaign_report.cpp) -------------------------------------------------------
+
+std::string fixed(double v, int digits = 4);
+core::ReportTable anova_table(const stats::AnovaTable& qa, std::string title);
+std::string fit_quality(const stats::AnovaTable& qa);
+json surface_summary(const stats::FittedModel& quad, const doe::Coding& c, const Eigen::VectorXd& calibrated_coded,
+                     double measured, const std::string& test, const std::string& response, const std::string& unit);
+stats::InverseUncertainty one_response_uncertainty(const Eigen::VectorXd& x, const Eigen::RowVectorXd& slope, double sigma, double se, int df);
+core::Interval confidence_interval(const stats::InverseUncertainty& u, Eigen::Index i, const std::string& how);
+
+// The campaign's stages in order over one parameter set: each stage calibrates some parameters of
+// `current` and appends its sections to the report and its figures to the summary.
+struct Chain {
+  const CampaignConfig& config;
+  const BatchRunner& runner;
+  const std::function<void(const std::string&, const std::string&)>& progress;
+  core::ParameterSet current;
+  CampaignResult result;
+  std::set<std::uint64_t> seeds;
+
+  void say(const std::string& stage, const std::string& message) const {
+    if (progress) progress(stage, message);
+  }
+
+  // Requests, runs and calibrated values (campaign.cpp).
+  std::map<std::string, std::vector<std::string>> factor_cache;
+  const std::vector<std::string>& factors_of(const std::string& test, const json& cfg);
+  RunRequest request(const std::string& test, const core::ParameterSet& params, std::uint64_t seed);
+  std::string response_of(const std::string& test);
+  void set(const std::string& name, double value, const std::string& stage, double low, double high,
+           std::optional<double> uncertainty = {}, std::optional<core::Interval> interval = {});
+  std::vector<double> run_batch(const std::vector<RunRequest>& reqs, const std::string& response, double per_si);
+  static void set_into(core::ParameterSet& s, const std::string& name, double value);
+  std::vector<RunRequest> design_requests(const std::string& test, const doe::Coding& coding, const Eigen::MatrixXd& natural);
+  static std::string seed_note(const std::vector<RunRequest>& reqs);
+
+  // The stages, one file each.
+  void single_factor(const SingleFactorStage& st);  // campaign_single_factor.cpp
+  void screening_and_surface();                     // campaign_screening.cpp
+  void joint();                                     // campaign_joint.cpp
+
+  // Verification runs with new seeds (campaign_verification.cpp).
+  struct Verified {
+    double mean = 0, sd = 0, error = 0, ci_low = 0, ci_high = 0, z = 0;
+    bool consistent = false;
+    std::vector<double> y;
+  };
+  Verified verify(const std::string& test, const Measurement& m);
+  void verify_all();
+
+  void calibrated_table();  // campaign_report.cpp
+};
+
+}  // namespace demcal::calib::detail
