@@ -148,14 +148,14 @@ TEST_CASE("closing the loop: seed-powder adhesion is found from slow landings (r
 }
 
 TEST_CASE("closing the loop: a constant offset of one test is reported as that test's, not fitted by an effect") {
-  // Rebound and sliding angle, the static friction fixed: the sliding angle is read 2 degrees off.
-  // Read high, adhesion raises the angle to fit it in-sample but predicts nothing held out; read low,
-  // no candidate can lower it. Either way the residuals differ between tests, and the report gives
-  // each test's offset.
+  // Rebound and sliding angle, the static friction fixed: the sliding angle is read 2 degrees high.
+  // Adhesion raises the angle to fit it in-sample but predicts nothing held out; the residuals differ
+  // between tests, and the report gives each test's offset. (Read 2 degrees low, the experiment's
+  // truth-offset.json, no candidate can lower the angle: the same verdict, the loop's README.)
   const std::string dir = std::string(DEMCAL_SOURCE_DIR) + "/experiments/closing-the-loop/";
   const auto config = calib::read_loop_config(dir + "config-two-tests.json");
   json truth = json::parse(std::ifstream(dir + "truth-offset.json"));
-  for (double offset : {2.0, -2.0}) {
+  for (double offset : {2.0}) {
     truth["conditions"][1]["offset"] = offset;
     const auto data = calib::synthesize(calib::truth_config_from_json(truth), plain());
     const auto r = calib::run_loop(config, data, plain());

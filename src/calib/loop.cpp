@@ -6,6 +6,7 @@
 #include <fstream>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <set>
 
 #include "demcal/core/error.hpp"
@@ -16,10 +17,12 @@
 #include "demcal/lab/registry.hpp"
 #include "demcal/stats/distributions.hpp"
 #include "demcal/stats/residual_structure.hpp"
+#include "loop_internal.hpp"
 
 namespace demcal::calib {
 
 using core::InputError;
+using detail::pval;
 using nlohmann::json;
 
 namespace {
@@ -396,105 +399,67 @@ const StructureFinding* strongest(const ModelFit& m) {
   return best;
 }
 
-// ------------------------------------------------------------------------------------ reporting
-
-std::string g4(double v) { return std::isnan(v) ? "-" : fmt::format("{:.4g}", v); }
-std::string pval(double p) { return std::isnan(p) ? "-" : p < 1e-4 ? "<0.0001" : fmt::format("{:.4f}", p); }
-
-struct ErrorMetrics {
-  std::map<std::string, double> rmse;  // per test, display units
-  // Per test, the weighted mean of measured − model, Σ(y − ŷ)/u² / Σ1/u², and its standard error
-  // 1/√Σ1/u² (display units): the offset that a between-tests difference stands for.
-  std::map<std::string, std::pair<double, double>> offset;
-  double max_relative = 0, chi2_per_point = 0;
-};
-
-ErrorMetrics metrics(const MeasurementData& d, const std::vector<double>& y, const std::vector<std::string>& response_of) {
-  ErrorMetrics e;
-  std::map<std::string, std::pair<double, int>> acc;
-  std::map<std::string, std::pair<double, double>> weighted;  // Σ(y − ŷ)/u², Σ1/u²
-  int n = 0;
-  for (std::size_t i = 0; i < d.records.size(); ++i) {
-    if (std::isnan(y[i])) continue;
-    const auto& r = d.records[i];
-    const double f = per_si(d, response_of[i]);
-    acc[r.test].first += std::pow((r.value - y[i]) * f, 2);
-    acc[r.test].second += 1;
-    const double w = 1 / std::pow(r.uncertainty * f, 2);
-    weighted[r.test].first += (r.value - y[i]) * f * w;
-    weighted[r.test].second += w;
-    e.max_relative = std::max(e.max_relative, std::abs(r.value - y[i]) / std::abs(r.value));
-    e.chi2_per_point += std::pow((r.value - y[i]) / r.uncertainty, 2);
-    ++n;
+// Candidate `name` added to the current model and fitted, scored against it; nullopt when the model
+// already has the mechanism's parameter (declared or fixed).
+std::optional<CandidateScore> try_candidate(Problem& pr, const ModelFit& current, const std::string& name, const StructureFinding* flagged,
+                                            const std::function<void(const std::string&)>& say) {
+  const LoopConfig& config = pr.config;
+  const lab::Effect& eff = lab::find_effect(name, "candidates");
+  bool clash = false;
+  std::vector<FreeParameter> free = current.free;
+  std::vector<double> st = current.estimate;
+  for (const auto& p : eff.parameters) {
+    for (const auto& f : free) clash = clash || f.name == p.name || lab::swapped_pair_name(f.name) == p.name;
+    for (const auto& f : config.fixed) clash = clash || f.name == p.name || lab::swapped_pair_name(f.name) == p.name;
+    free.push_back({p.name, p.low, p.high, p.start, eff.name});
+    st.push_back(p.absent.value_or(p.start));  // the declared fit plus the effect at zero, where it has one
   }
-  for (const auto& [t, a] : acc) e.rmse[t] = std::sqrt(a.first / a.second);
-  for (const auto& [t, w] : weighted) e.offset[t] = {w.first / w.second, 1 / std::sqrt(w.second)};
-  if (n > 0) e.chi2_per_point /= n;
-  return e;
-}
-
-json fit_json(const Problem& pr, const ModelFit& m) {
-  json j{{"effects", m.effects}, {"chi2", m.chi2}, {"n", m.n}, {"k", m.k}, {"aic", m.aic}, {"bic", m.bic},
-         {"chi2_p", std::isnan(m.chi2_p) ? json(nullptr) : json(m.chi2_p)}, {"heldout_chi2", m.heldout_chi2},
-         {"consistent_with_noise", m.consistent_with_noise}, {"heldout_unmoved", m.heldout_unmoved}, {"parameters", json::array()}, {"records", json::array()},
-         {"structure", json::array()}};
-  for (std::size_t j2 = 0; j2 < m.free.size(); ++j2)
-    j["parameters"].push_back({{"name", m.free[j2].name}, {"value", m.estimate[j2]},
-                               {"standard_error", std::isnan(m.standard_error[j2]) ? json(nullptr) : json(m.standard_error[j2])},
-                               {"low", m.free[j2].low}, {"high", m.free[j2].high}, {"effect", m.free[j2].effect}});
-  for (std::size_t i = 0; i < pr.data.records.size(); ++i) {
-    const auto& r = pr.data.records[i];
-    const double f = per_si(pr.data, pr.response_of[i]);
-    json c = json::object();
-    for (const auto& [name, v] : r.conditions) c[name] = v * per_si(pr.data, name);
-    json rec{{"test", r.test}, {"response", pr.response_of[i]}, {"unit", pr.data.units.count(pr.response_of[i]) ? pr.data.units.at(pr.response_of[i]) : "SI"},
-             {"conditions", c}, {"measured", r.value * f}, {"uncertainty", r.uncertainty * f},
-             {"predicted", m.predicted[i] * f}, {"residual", m.residual[i]}};
-    if (!m.heldout_predicted.empty() && !std::isnan(m.heldout_predicted[i]))
-      rec["heldout_predicted"] = m.heldout_predicted[i] * f, rec["heldout_residual"] = m.heldout_residual[i];
-    j["records"].push_back(rec);
+  if (clash) return std::nullopt;  // the declared model already has this mechanism's parameter
+  say(fmt::format("trying effect {}", name));
+  CandidateScore c;
+  c.effect = name;
+  auto effects = current.effects;
+  effects.push_back(name);
+  c.fit = fit_model(pr, free, effects, st);
+  auto refit_from = [&](const std::vector<double>& start) {  // a second local fit; the better one stays
+    ModelFit other = fit_model(pr, free, effects, start);
+    if (other.chi2 < c.fit.chi2) c.fit = std::move(other);
+  };
+  // A response with a threshold (a sliding angle barely moved by a weak cohesion) has no slope at
+  // the effect's zero: a fit that never left it is repeated from the library's weak start.
+  bool stuck = true;
+  for (std::size_t j = current.free.size(); j < free.size(); ++j) stuck = stuck && c.fit.estimate[j] == st[j];
+  if (stuck) {
+    std::vector<double> weak = st;
+    for (std::size_t j = current.free.size(); j < free.size(); ++j) weak[j] = free[j].start;
+    if (weak != st) refit_from(weak);
   }
-  for (const auto& s : m.structure)
-    j["structure"].push_back({{"test", s.test}, {"covariate", s.covariate}, {"kind", s.kind}, {"estimate", s.estimate},
-                              {"statistic", s.statistic}, {"p", s.p}, {"p_adjusted", s.p_adjusted}, {"significant", s.significant}});
-  return j;
-}
-
-core::ReportSection round_section(const LoopRound& round, std::size_t index) {
-  const ModelFit& m = round.model;
-  core::ReportSection s;
-  s.title = fmt::format("Round {}: model {}", index + 1, m.effects.empty() ? "as declared" : "+ " + fmt::format("{}", fmt::join(m.effects, " + ")));
-  core::ReportTable pt{"Fitted parameters (standard error from the Jacobian of the standardized residuals)",
-                       {"parameter", "value", "standard error", "range", "effect"}, {}};
-  for (std::size_t j = 0; j < m.free.size(); ++j)
-    pt.rows.push_back({m.free[j].name, g4(m.estimate[j]), g4(m.standard_error[j]), fmt::format("[{}, {}]", m.free[j].low, m.free[j].high),
-                       m.free[j].effect.empty() ? "declared" : m.free[j].effect});
-  core::ReportTable mt{"Misfit", {"chi2", "n", "k", "chi2/dof", "p (chi2)", "lack of fit F", "p (LOF)", "AIC", "BIC", "held-out chi2/n"}, {}};
-  const double dof = m.n - m.k;
-  mt.rows.push_back({g4(m.chi2), std::to_string(m.n), std::to_string(m.k), dof > 0 ? g4(m.chi2 / dof) : "-", pval(m.chi2_p),
-                     m.lof_p < 0 ? "-" : g4(m.lof_f), m.lof_p < 0 ? "-" : pval(m.lof_p), g4(m.aic), g4(m.bic),
-                     m.heldout_residual.empty() ? "-" : g4(m.heldout_chi2 / m.n)});
-  core::ReportTable st{"Structure of the residuals (Holm-corrected over all tests made)",
-                       {"test", "covariate", "kind", "estimate", "statistic", "p", "p (Holm)", "significant"}, {}};
-  for (const auto& f : m.structure)
-    st.rows.push_back({f.test, f.covariate, f.kind, g4(f.estimate), g4(f.statistic), pval(f.p), pval(f.p_adjusted), f.significant ? "YES" : "no"});
-  s.tables = {pt, mt, st};
-  if (!round.candidates.empty()) {
-    core::ReportTable ct{"Candidate effects", {"effect", "chi2", "dAIC", "dBIC", "LR p", "removes the structure", "held-out chi2 ratio", "verdict"}, {}};
-    for (const auto& c : round.candidates)
-      ct.rows.push_back({c.effect, g4(c.fit.chi2), g4(c.delta_aic), g4(c.delta_bic), pval(c.lr_p), c.explains ? "yes" : "no",
-                         c.heldout_ratio < 0 ? "-" : g4(c.heldout_ratio), c.verdict});
-    s.tables.push_back(ct);
-    const auto passed = std::count_if(round.candidates.begin(), round.candidates.end(), [](const auto& c) { return !std::isnan(c.evidence_ratio); });
-    if (passed > 0)
-      s.notes.push_back(fmt::format("{} other candidate(s) passed every test. The rule adopts the lowest AIC of those that pass; an evidence "
-                                    "ratio exp(dAIC/2) below about 10 means the data barely prefer the adopted effect, and a measurement "
-                                    "that separates the two (another condition, another test) would decide it.", passed));
+  // Also from the config's starting point of the declared parameters when the current estimate
+  // sits on a bound, where the missing mechanism may have pushed it: a local fit keeps the better one.
+  std::vector<double> from_config = st;
+  bool on_bound = false;
+  for (std::size_t j = 0; j < config.calibrate.size(); ++j) {
+    from_config[j] = config.calibrate[j].start;
+    on_bound = on_bound || st[j] <= free[j].low || st[j] >= free[j].high;
   }
-  for (const auto& u : m.heldout_unmoved)
-    s.notes.push_back(fmt::format("The leave-one-out refit without {} could not move from the full fit although the other conditions "
-                                  "pull it (a bound holds it, or no step lowered their chi2): its held-out prediction is the in-sample one and tests nothing.", u));
-  return s;
+  if (on_bound && from_config != st) refit_from(from_config);
+  c.delta_aic = c.fit.aic - current.aic;
+  c.delta_bic = c.fit.bic - current.bic;
+  c.lr_p = stats::chi2_upper_tail(std::max(0.0, current.chi2 - c.fit.chi2), static_cast<double>(eff.parameters.size()));
+  c.explains = true;
+  if (flagged)
+    for (const auto& s : c.fit.structure)
+      if (s.test == flagged->test && s.covariate == flagged->covariate && s.kind == flagged->kind) c.explains = !s.significant;
+  const bool scores = c.delta_aic <= -config.min_aic_gain && c.delta_bic < 0 && c.lr_p < config.alpha;
+  if (scores && c.explains) {
+    heldout(pr, c.fit);
+    c.heldout_ratio = current.heldout_chi2 > 0 ? c.fit.heldout_chi2 / current.heldout_chi2 : 1;
+  }
+  if (!scores) c.verdict = fmt::format("rejected: dAIC {:.3g} (needs <= -{}), LR p {}", c.delta_aic, config.min_aic_gain, pval(c.lr_p));
+  else if (!c.explains) c.verdict = fmt::format("rejected: leaves the {} of {} against {}", flagged->kind, flagged->test, flagged->covariate);
+  else if (c.heldout_ratio > config.max_heldout_ratio) c.verdict = fmt::format("rejected: held-out chi2 ratio {:.3g} > {}", c.heldout_ratio, config.max_heldout_ratio);
+  else c.verdict = "passes";
+  return c;
 }
 
 }  // namespace
@@ -544,62 +509,9 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
     int best = -1;
     for (const auto& name : config.candidates) {
       if (std::find(current.effects.begin(), current.effects.end(), name) != current.effects.end()) continue;
-      const lab::Effect& eff = lab::find_effect(name, "candidates");
-      bool clash = false;
-      std::vector<FreeParameter> free = current.free;
-      std::vector<double> st = current.estimate;
-      for (const auto& p : eff.parameters) {
-        for (const auto& f : free) clash = clash || f.name == p.name || lab::swapped_pair_name(f.name) == p.name;
-        for (const auto& f : config.fixed) clash = clash || f.name == p.name || lab::swapped_pair_name(f.name) == p.name;
-        free.push_back({p.name, p.low, p.high, p.start, eff.name});
-        st.push_back(p.absent.value_or(p.start));  // the declared fit plus the effect at zero, where it has one
-      }
-      if (clash) continue;  // the declared model already has this mechanism's parameter
-      say(fmt::format("trying effect {}", name));
-      CandidateScore c;
-      c.effect = name;
-      auto effects = current.effects;
-      effects.push_back(name);
-      c.fit = fit_model(pr, free, effects, st);
-      auto refit_from = [&](const std::vector<double>& start) {  // a second local fit; the better one stays
-        ModelFit other = fit_model(pr, free, effects, start);
-        if (other.chi2 < c.fit.chi2) c.fit = std::move(other);
-      };
-      // A response with a threshold (a sliding angle barely moved by a weak cohesion) has no slope at
-      // the effect's zero: a fit that never left it is repeated from the library's weak start.
-      bool stuck = true;
-      for (std::size_t j = current.free.size(); j < free.size(); ++j) stuck = stuck && c.fit.estimate[j] == st[j];
-      if (stuck) {
-        std::vector<double> weak = st;
-        for (std::size_t j = current.free.size(); j < free.size(); ++j) weak[j] = free[j].start;
-        if (weak != st) refit_from(weak);
-      }
-      // Also from the config's starting point of the declared parameters when the current estimate
-      // sits on a bound, where the missing mechanism may have pushed it: a local fit keeps the better one.
-      std::vector<double> from_config = st;
-      bool on_bound = false;
-      for (std::size_t j = 0; j < config.calibrate.size(); ++j) {
-        from_config[j] = config.calibrate[j].start;
-        on_bound = on_bound || st[j] <= free[j].low || st[j] >= free[j].high;
-      }
-      if (on_bound && from_config != st) refit_from(from_config);
-      c.delta_aic = c.fit.aic - current.aic;
-      c.delta_bic = c.fit.bic - current.bic;
-      c.lr_p = stats::chi2_upper_tail(std::max(0.0, current.chi2 - c.fit.chi2), static_cast<double>(eff.parameters.size()));
-      c.explains = true;
-      if (flagged)
-        for (const auto& s : c.fit.structure)
-          if (s.test == flagged->test && s.covariate == flagged->covariate && s.kind == flagged->kind) c.explains = !s.significant;
-      const bool scores = c.delta_aic <= -config.min_aic_gain && c.delta_bic < 0 && c.lr_p < config.alpha;
-      if (scores && c.explains) {
-        heldout(pr, c.fit);
-        c.heldout_ratio = current.heldout_chi2 > 0 ? c.fit.heldout_chi2 / current.heldout_chi2 : 1;
-      }
-      if (!scores) c.verdict = fmt::format("rejected: dAIC {:.3g} (needs <= -{}), LR p {}", c.delta_aic, config.min_aic_gain, pval(c.lr_p));
-      else if (!c.explains) c.verdict = fmt::format("rejected: leaves the {} of {} against {}", flagged->kind, flagged->test, flagged->covariate);
-      else if (c.heldout_ratio > config.max_heldout_ratio) c.verdict = fmt::format("rejected: held-out chi2 ratio {:.3g} > {}", c.heldout_ratio, config.max_heldout_ratio);
-      else c.verdict = "passes";
-      round.candidates.push_back(std::move(c));
+      std::optional<CandidateScore> c = try_candidate(pr, current, name, flagged, say);
+      if (!c) continue;
+      round.candidates.push_back(std::move(*c));
       const auto& last = round.candidates.back();
       if (last.verdict == "passes" && (best < 0 || last.fit.aic < round.candidates[static_cast<std::size_t>(best)].fit.aic))
         best = static_cast<int>(round.candidates.size()) - 1;
@@ -644,92 +556,8 @@ LoopResult run_loop(const LoopConfig& config, const MeasurementData& data, const
   ps.provenance.notes = fmt::format("demcal loop: effects {}; ended because {}", current.effects.empty() ? "none" : fmt::format("{}", fmt::join(current.effects, ", ")),
                                     result.ended_because);
 
-  // Report.
-  core::Report& rep = result.report;
-  rep.title = "Closing the loop: " + config.name;
-  core::ReportSection intro;
-  intro.title = "Data and model";
-  intro.notes.push_back(fmt::format("{} records of {} condition(s) from {}; tests: {}; profile {}, seed {}.", data.records.size(),
-                                    pr.group_record.size(), data.source, fmt::join(pr.tests, ", "), config.profile, config.seed));
-  intro.notes.push_back(fmt::format("Candidate effects: {}. Adoption: dAIC <= -{}, dBIC < 0, likelihood-ratio p < {}, the strongest flagged "
-                                    "structure no longer significant (Holm p >= {}), held-out chi2 at most {} of the current model's.",
-                                    fmt::join(config.candidates, ", "), config.min_aic_gain, config.alpha, config.structure_alpha,
-                                    config.max_heldout_ratio));
-  intro.notes.push_back("Of several candidates that pass, the one of lowest AIC is adopted; the others are listed with their AIC "
-                        "above it and the evidence ratio exp(dAIC/2). Held-out predictions refit without the condition by "
-                        "Gauss-Newton steps from the full fit, with the full fit's Jacobian.");
-  rep.sections.push_back(intro);
-  for (std::size_t k = 0; k < result.rounds.size(); ++k) rep.sections.push_back(round_section(result.rounds[k], k));
-  const ErrorMetrics b_in = metrics(data, first.predicted, pr.response_of), a_in = metrics(data, current.predicted, pr.response_of);
-  const ErrorMetrics b_out = metrics(data, first.heldout_predicted, pr.response_of), a_out = metrics(data, current.heldout_predicted, pr.response_of);
-  core::ReportSection ba;
-  ba.title = "Error before and after";
-  core::ReportTable t{"Declared model vs final model", {"metric", "before", "after"}, {}};
-  auto unit_of = [&](const std::string& test) {
-    for (std::size_t i = 0; i < data.records.size(); ++i)
-      if (data.records[i].test == test && data.units.count(pr.response_of[i])) return data.units.at(pr.response_of[i]);
-    return std::string("SI");
-  };
-  for (const auto& [test, v] : b_in.rmse) {
-    const std::string unit = unit_of(test);
-    t.rows.push_back({fmt::format("RMSE {} in-sample ({})", test, unit), g4(v), g4(a_in.rmse.at(test))});
-    if (b_out.rmse.count(test) && a_out.rmse.count(test))
-      t.rows.push_back({fmt::format("RMSE {} held-out ({})", test, unit), g4(b_out.rmse.at(test)), g4(a_out.rmse.at(test))});
-  }
-  t.rows.push_back({"max relative error in-sample", g4(b_in.max_relative), g4(a_in.max_relative)});
-  t.rows.push_back({"max relative error held-out", g4(b_out.max_relative), g4(a_out.max_relative)});
-  t.rows.push_back({"chi2/dof in-sample", g4(first.chi2 / std::max(1, first.n - first.k)), g4(current.chi2 / std::max(1, current.n - current.k))});
-  t.rows.push_back({"chi2/n held-out", g4(b_out.chi2_per_point), g4(a_out.chi2_per_point)});
-  ba.tables.push_back(t);
-  ba.notes.push_back("The loop ended because: " + result.ended_because + ".");
-  if (result.ended_because != "residuals consistent with noise") {
-    ba.notes.push_back(fmt::format("Misfit left: chi2 {:.4g} on {} dof (p {}){}.", current.chi2, current.n - current.k, pval(current.chi2_p),
-                                   current.lof_p < 0 ? "" : fmt::format(", lack of fit against the replicates F {:.3g} (p {})", current.lof_f, pval(current.lof_p))));
-    for (const auto& s : current.structure) {
-      if (!s.significant) continue;
-      if (s.kind != "between tests") {
-        ba.notes.push_back(fmt::format("Unexplained structure: {} of the {} residuals against {} (p {} after Holm).", s.kind, s.test, s.covariate, pval(s.p_adjusted)));
-        continue;
-      }
-      ba.notes.push_back(fmt::format("Unexplained structure: the residuals differ between tests (p {} after Holm).", pval(s.p_adjusted)));
-      std::vector<std::string> per_test;
-      for (const auto& [test, o] : a_in.offset) per_test.push_back(fmt::format("{} {:.4g} +- {:.2g} {}", test, o.first, o.second, unit_of(test)));
-      ba.notes.push_back(fmt::format("Measured minus model, weighted mean per test: {}. A test whose readings sit off the model by a constant no "
-                                     "effect explains points to that test: an instrument's zero, a protocol the model does not share, or "
-                                     "a fixed parameter that only it depends on.", fmt::join(per_test, "; ")));
-    }
-  }
-  rep.sections.push_back(ba);
-
-  json& sm = result.summary;
-  sm["ended_because"] = result.ended_because;
-  sm["effects"] = current.effects;
-  sm["rounds"] = json::array();
-  for (const auto& r : result.rounds) {
-    json rj{{"model", fit_json(pr, r.model)}, {"candidates", json::array()}};
-    for (const auto& c : r.candidates)
-      rj["candidates"].push_back({{"effect", c.effect}, {"fit", fit_json(pr, c.fit)}, {"chi2", c.fit.chi2}, {"aic", c.fit.aic}, {"bic", c.fit.bic}, {"delta_aic", c.delta_aic},
-                                  {"delta_bic", c.delta_bic}, {"lr_p", c.lr_p}, {"explains", c.explains},
-                                  {"heldout_ratio", c.heldout_ratio}, {"adopted", c.adopted}, {"verdict", c.verdict},
-                                  {"aic_behind_adopted", std::isnan(c.aic_behind_adopted) ? json(nullptr) : json(c.aic_behind_adopted)},
-                                  {"evidence_ratio", std::isnan(c.evidence_ratio) ? json(nullptr) : json(c.evidence_ratio)}});
-    sm["rounds"].push_back(rj);
-  }
-  sm["before"] = fit_json(pr, first);
-  sm["after"] = fit_json(pr, current);
-  auto offsets_json = [](const ErrorMetrics& e) {
-    json o = json::object();
-    for (const auto& [test, v] : e.offset) o[test] = {{"mean", v.first}, {"standard_error", v.second}};
-    return o;
-  };
-  sm["metrics"] = {{"before", {{"rmse", b_in.rmse}, {"offset", offsets_json(b_in)}, {"max_relative", b_in.max_relative}, {"chi2_dof", first.chi2 / std::max(1, first.n - first.k)},
-                               {"heldout_rmse", b_out.rmse}, {"heldout_max_relative", b_out.max_relative}, {"heldout_chi2_n", b_out.chi2_per_point}}},
-                   {"after", {{"rmse", a_in.rmse}, {"offset", offsets_json(a_in)}, {"max_relative", a_in.max_relative}, {"chi2_dof", current.chi2 / std::max(1, current.n - current.k)},
-                              {"heldout_rmse", a_out.rmse}, {"heldout_max_relative", a_out.max_relative}, {"heldout_chi2_n", a_out.chi2_per_point}}}};
-  sm["model_evaluations"] = pr.evaluations;
-  sm["runs_made"] = pr.runs_made;
-  sm["runs_reused"] = pr.runs_reused;
-  sm["units"] = data.units;  // display units of the responses and conditions, for plots
+  detail::fill_report_and_summary(config, data, {pr.group_record.size(), pr.tests, pr.response_of, pr.evaluations, pr.runs_made, pr.runs_reused}, first,
+                          result);
   return result;
 }
 
