@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fmt/format.h>
 
+#include "demcal/core/error.hpp"
 #include "demcal/dem/system.hpp"
 #include "demcal/dem/time_step.hpp"
 
@@ -182,4 +183,42 @@ TEST_CASE("velocity-dependent restitution: e(v) = e·(v/1 m/s)^(−k) at each im
   // The exponent changes the answer: at 3 m/s e(v) is 0.6·3^(−0.2) = 0.48, not 0.6.
   CHECK(restitution_at_speed(p, 3.0) == doctest::Approx(0.6 * std::pow(3.0, -0.2)));
   CHECK(restitution_at_speed(p, 1e-6) == 1.0);  // capped: slow impacts cannot gain energy
+}
+
+TEST_CASE("a rigid wall: E* from the particle alone, and the impact of Hertz theory against a rigid plane") {
+  const Material rigid = Material::rigid_wall("rigid");
+  const double estar = glass.youngs_modulus() / (1 - glass.poisson_ratio * glass.poisson_ratio);  // E/(1 − ν²)
+  CHECK(effective_youngs_modulus(glass, rigid) == doctest::Approx(estar).epsilon(1e-14));
+  CHECK(effective_shear_modulus(glass, rigid) == doctest::Approx(glass.shear_modulus / (2 - glass.poisson_ratio)).epsilon(1e-14));
+  InteractionTable t({glass, rigid});
+  PairParams p;
+  p.restitution = 1.0;  // no dashpot: Hertz's elastic impact
+  t.set_pair(0, 0, p);
+  t.set_pair(0, 1, p);
+  t.set_pair(1, 1, p);
+  SystemOptions o;
+  o.gravity = Vec3::Zero();
+  System s(std::move(t), o);
+  const double v = 0.5, m = glass.density * 4.0 / 3.0 * M_PI * R * R * R;
+  const double tc = hertz_impact_duration(m, v, estar, R), dmax_theory = hertz_impact_max_overlap(m, v, estar, R);
+  s.add_wall(PlaneWall{Vec3::Zero(), Vec3::UnitZ(), 1});
+  s.add_sphere(SphereSpec{Vec3(0, 0, R + 0.1 * v * tc), Vec3(0, 0, -v), Vec3::Zero(), R, 0});
+  s.set_time_step(2e-3 * tc);
+  double dmax = 0, t_in = -1, t_out = -1;
+  for (long k = 0; k < 100000 && t_out < 0; ++k) {
+    s.step();
+    const double d = R - s.position(0).z();
+    dmax = std::max(dmax, d);
+    if (t_in < 0 && d > 0) t_in = s.time();
+    if (t_in >= 0 && d <= 0) t_out = s.time();
+  }
+  MESSAGE(fmt::format("rigid wall: contact {:.5g} s (Hertz {:.5g}), max overlap {:.5g} m (Hertz {:.5g})", t_out - t_in, tc, dmax, dmax_theory));
+  CHECK(t_out - t_in == doctest::Approx(tc).epsilon(0.005));
+  CHECK(dmax == doctest::Approx(dmax_theory).epsilon(0.005));
+  CHECK(s.velocity(0).z() == doctest::Approx(v).epsilon(1e-3));
+  // A wall of the particle's own material is half as stiff (E* halves): 2^(2/5) = 1.32 x longer.
+  CHECK(hertz_impact_duration(m, v, effective_youngs_modulus(glass, glass), R) == doctest::Approx(std::pow(2.0, 0.4) * tc));
+  // Particles cannot be rigid.
+  CHECK_THROWS_WITH_AS(s.add_sphere(SphereSpec{Vec3(0, 0, 0.01), Vec3::Zero(), Vec3::Zero(), R, 1}), doctest::Contains("rigid"),
+                       demcal::core::InputError);
 }

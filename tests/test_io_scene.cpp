@@ -317,3 +317,22 @@ TEST_CASE("scene: demcal simulate runs a scene file and reports bad ones by fiel
   CHECK(r.output.find("--size") != std::string::npos);
   fs::remove_all(dir);
 }
+
+TEST_CASE("scene: a rigid wall material ({name, rigid: true}) takes E* from the particle, is written back, and is for walls only") {
+  json j = drop_scene();
+  j["materials"][1] = {{"name", "steel"}, {"rigid", true}};
+  const io::SceneConfig c = io::parse_scene(j);
+  CHECK(c.materials[1].rigid());
+  CHECK(io::to_json(c)["materials"][1] == json{{"name", "steel"}, {"rigid", true}});
+  CHECK(io::to_json(io::parse_scene(io::to_json(c))) == io::to_json(c));
+  const io::Scene built = io::build_scene(c);
+  const auto& glass = c.materials[0];
+  CHECK(dem::effective_youngs_modulus(glass, c.materials[1]) ==
+        doctest::Approx(glass.youngs_modulus() / (1 - glass.poisson_ratio * glass.poisson_ratio)));
+  json bad = j;
+  bad["materials"][1]["density"] = 7800;
+  CHECK(error_field(bad) == "materials[1].density");
+  bad = j;
+  bad["particles"][0]["material"] = "steel";
+  CHECK(error_field(bad) == "particles[0].material");
+}

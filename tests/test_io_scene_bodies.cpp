@@ -2,6 +2,9 @@
 // field-named errors, and the mesh / body VTK and CSV outputs.
 #include <doctest/doctest.h>
 
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
@@ -168,6 +171,27 @@ TEST_CASE("scene bodies: the seed_drop example comes to rest on the tray mesh") 
   REQUIRE(run["mesh_files"].size() == 1);
   CHECK(run["mesh_files"][0]["hash"].get<std::string>().starts_with("fnv1a64:"));
   CHECK(run["clumps"] == 1);
+  // ... and the clump's mass, principal moments and axes: the mass of the built body; moments near
+  // those of the 2.0 x 1.5 x 1.1 mm ellipsoid of that mass, I_x = m(b² + c²)/5 (the clump is
+  // rounder at the ends); axes the template's principal axes turned by the scene's 30° about (1, 1, 0).
+  const json& body = run["clump_bodies"][0];
+  const double m = built.system.body_mass(0);
+  CHECK(body["mass_kg"].get<double>() == doctest::Approx(m));
+  const double a = 1.0e-3, b = 0.75e-3, cc = 0.55e-3;
+  const std::array<double, 3> ellipsoid{m * (a * a + b * b) / 5, m * (a * a + cc * cc) / 5, m * (b * b + cc * cc) / 5};
+  std::array<double, 3> moments{};
+  for (int k = 0; k < 3; ++k) moments[k] = body["principal_moments_kg_m2"][k].get<double>();
+  std::array<double, 3> sorted = moments;
+  std::sort(sorted.begin(), sorted.end());
+  std::array<double, 3> expected{ellipsoid[2], ellipsoid[1], ellipsoid[0]};
+  for (int k = 0; k < 3; ++k) CHECK(sorted[k] == doctest::Approx(expected[k]).epsilon(0.2));
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(30.0 * M_PI / 180, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3d axis(body["principal_axes_world"][k][0].get<double>(), body["principal_axes_world"][k][1].get<double>(),
+                               body["principal_axes_world"][k][2].get<double>());
+    CHECK(axis.norm() == doctest::Approx(1));
+    CHECK(std::abs(axis.dot(turn.col(k))) == doctest::Approx(1).epsilon(1e-9));
+  }
   fs::remove_all(dir);
 }
 

@@ -53,7 +53,7 @@ std::string_view name_of(const Registry& reg, E v) {
 
 void validate(const Material& m, std::string_view field) {
   const std::string f(field);
-  require_positive(f + ".shear_modulus", m.shear_modulus);
+  if (!m.rigid()) require_positive(f + ".shear_modulus", m.shear_modulus);
   require_open(f + ".poisson_ratio", m.poisson_ratio, -1.0, 0.5);
   require_positive(f + ".density", m.density);
 }

@@ -44,6 +44,9 @@ std::size_t System::add_sphere(const SphereSpec& s) {
   if (s.material >= table_.size())
     throw InputError(field + ".material",
                      fmt::format("index {} must be < {} (number of materials)", s.material, table_.size()));
+  if (table_.material(s.material).rigid())
+    throw InputError(field + ".material", fmt::format("'{}' is rigid: a rigid material is for walls and meshes, not particles",
+                                                      table_.material(s.material).name));
   if (!s.position.allFinite() || !s.velocity.allFinite() || !s.angular_velocity.allFinite())
     throw InputError(field, "position and velocities must be finite");
   const double m = table_.material(s.material).density * 4.0 / 3.0 * std::numbers::pi *
@@ -85,6 +88,9 @@ std::size_t System::add_clump(const ClumpTemplate& clump, const ClumpSpec& spec)
   if (spec.material >= table_.size())
     throw InputError(field + ".material",
                      fmt::format("index {} must be < {} (number of materials)", spec.material, table_.size()));
+  if (table_.material(spec.material).rigid())
+    throw InputError(field + ".material", fmt::format("'{}' is rigid: a rigid material is for walls and meshes, not clumps",
+                                                      table_.material(spec.material).name));
   if (!spec.position.allFinite() || !spec.velocity.allFinite() || !spec.angular_velocity.allFinite() ||
       !spec.orientation.coeffs().allFinite() || spec.orientation.norm() < 1e-12)
     throw InputError(field, "position, orientation and velocities must be finite (orientation non-zero)");

@@ -21,8 +21,8 @@ json to_json(const SceneConfig& s) {
   j["seed"] = s.seed;
   j["materials"] = json::array();
   for (const auto& m : s.materials)
-    j["materials"].push_back(
-        {{"name", m.name}, {"shear_modulus", m.shear_modulus}, {"poisson_ratio", m.poisson_ratio}, {"density", m.density}});
+    j["materials"].push_back(m.rigid() ? json{{"name", m.name}, {"rigid", true}}
+                                       : json{{"name", m.name}, {"shear_modulus", m.shear_modulus}, {"poisson_ratio", m.poisson_ratio}, {"density", m.density}});
   j["interactions"] = json::array();
   for (const auto& in : s.interactions) {
     const dem::PairParams& p = in.params;

@@ -56,9 +56,14 @@ auto keyword_at(const std::string& field, const std::string& keyword, Parse pars
 void read_materials(const json& j, SceneConfig& s) {
   const json& materials = member(j, "materials", "");
   if (!materials.is_array() || materials.empty())
-    throw InputError("materials", "must be a non-empty array of {name, shear_modulus, poisson_ratio, density}");
-  read_entries(materials, "materials", {"name", "shear_modulus", "poisson_ratio", "density"}, s.materials,
+    throw InputError("materials", "must be a non-empty array of {name, shear_modulus, poisson_ratio, density} or {name, rigid: true}");
+  read_entries(materials, "materials", {"name", "shear_modulus", "poisson_ratio", "density", "rigid"}, s.materials,
                [](const json& m, const std::string& f, std::size_t) {
+                 if (boolean(m, "rigid", f, false)) {
+                   for (const char* key : {"shear_modulus", "poisson_ratio", "density"})
+                     if (m.contains(key)) throw InputError(path(f, key), "a rigid material has no elastic constants or density: drop the key");
+                   return dem::Material::rigid_wall(text(m, "name", f));
+                 }
                  dem::Material mat;
                  mat.name = text(m, "name", f);
                  mat.shear_modulus = number(m, "shear_modulus", f);

@@ -76,6 +76,19 @@ SceneRunSummary run_scene(const SceneConfig& config, const SceneRunOptions& opti
     run["mesh_files"].push_back({{"file", file}, {"hash", core::content_hash(bytes.str())}});
   }
   run["clumps"] = sys.body_count();
+  // Each clump as built (scaled): mass, principal moments and axes, so a user can check a template's
+  // inertia against a CAD model or a hand computation without reading the kernel.
+  run["clump_bodies"] = json::array();
+  for (std::size_t b = 0; b < sys.body_count(); ++b) {
+    const Eigen::Matrix3d axes = sys.body_orientation(b).toRotationMatrix();  // columns: principal axes in the world frame
+    const dem::Vec3 moments = sys.body_principal_inertia(b);
+    json a = json::array();
+    for (int k = 0; k < 3; ++k) a.push_back({axes(0, k), axes(1, k), axes(2, k)});
+    run["clump_bodies"].push_back({{"mass_kg", sys.body_mass(b)},
+                                   {"principal_moments_kg_m2", {moments.x(), moments.y(), moments.z()}},
+                                   {"principal_axes_world", a},
+                                   {"centre_of_mass_m", {sys.body_position(b).x(), sys.body_position(b).y(), sys.body_position(b).z()}}});
+  }
   if (!options.scene_file.empty()) {
     std::ifstream in(options.scene_file, std::ios::binary);
     std::stringstream text;

@@ -29,6 +29,12 @@ void require_finite(const std::string& field, const Vec3& v) {
 void check_material(const SceneConfig& s, std::size_t m, const std::string& field) {
   if (m >= s.materials.size()) throw InputError(field, fmt::format("material index {} must be < {}", m, s.materials.size()));
 }
+// A particle's, clump's or factory's material: it has a mass and a stiffness, so it is not rigid.
+void check_body_material(const SceneConfig& s, std::size_t m, const std::string& field) {
+  check_material(s, m, field);
+  if (s.materials[m].rigid())
+    throw InputError(field, fmt::format("'{}' is rigid: a rigid material is for walls and meshes only", s.materials[m].name));
+}
 
 void validate_materials(const SceneConfig& s) {
   if (s.materials.empty()) throw InputError("materials", "at least one material is required");
@@ -82,7 +88,7 @@ void validate_particles(const SceneConfig& s) {
     require_finite(f + ".velocity", p.velocity);
     require_finite(f + ".angular_velocity", p.angular_velocity);
     require_positive(f + ".radius", p.radius);
-    check_material(s, p.material, f + ".material");
+    check_body_material(s, p.material, f + ".material");
   }
 }
 
@@ -119,7 +125,7 @@ void validate_clumps(const SceneConfig& s) {
     if (c.template_index >= s.templates.size())
       throw InputError(f + ".template", fmt::format("template index {} must be < {} (the number of templates)",
                                                     c.template_index, s.templates.size()));
-    check_material(s, c.material, f + ".material");
+    check_body_material(s, c.material, f + ".material");
     require_finite(f + ".position", c.position);
     if (!c.orientation.coeffs().allFinite() || c.orientation.norm() < 1e-12)
       throw InputError(f + ".orientation", "must be a finite, non-zero quaternion [w, x, y, z] (it is normalised)");
@@ -141,7 +147,7 @@ void validate_factories(const SceneConfig& s) {
     require_positive(f + ".radius_min", c.radius_min);
     if (!std::isfinite(c.radius_max) || c.radius_max < c.radius_min)
       throw InputError(f + ".radius_max", fmt::format("value {} must be >= radius_min ({})", c.radius_max, c.radius_min));
-    check_material(s, c.material, f + ".material");
+    check_body_material(s, c.material, f + ".material");
     require_positive(f + ".mass_rate", c.mass_rate);
     require_positive(f + ".target_mass", c.target_mass);
     require_finite(f + ".velocity", c.velocity);

@@ -20,10 +20,14 @@ struct Material {
   double density = 1000.0;     // ρ [kg/m³]
 
   double youngs_modulus() const { return 2.0 * shear_modulus * (1.0 + poisson_ratio); }
+  // A rigid wall material: G = E = ∞, so (1 − ν²)/E = (2 − ν)/G = 0 and a contact's E*, G* come
+  // from the particle alone (the standard verification cases' rigid plane). Walls and meshes only.
+  bool rigid() const { return shear_modulus == std::numeric_limits<double>::infinity(); }
+  static Material rigid_wall(std::string name) { return {std::move(name), std::numeric_limits<double>::infinity(), 0.0, 1.0}; }
 };
 
-// Throws core::InputError naming `field` (e.g. "materials[1]") unless G > 0, ν in (−1, 0.5),
-// ρ > 0.
+// Throws core::InputError naming `field` (e.g. "materials[1]") unless G > 0 (finite, or ∞ for a
+// rigid material), ν in (−1, 0.5), ρ > 0.
 void validate(const Material& m, std::string_view field);
 
 enum class NormalModel { hertz, jkr };
