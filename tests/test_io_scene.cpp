@@ -336,3 +336,46 @@ TEST_CASE("scene: a rigid wall material ({name, rigid: true}) takes E* from the 
   bad["particles"][0]["material"] = "steel";
   CHECK(error_field(bad) == "particles[0].material");
 }
+
+TEST_CASE("scene: a start at a stated overlap is allowed per pair of bodies, and a sphere placed at its static overlap stays at rest") {
+  // The glass sphere of the drop scene (R 5 mm) on the steel floor at the Hertz static overlap
+  // δ_s = (m g / (4/3 E* √R))^(2/3): allowed, it stays put (placed just touching, it would first
+  // sink to about 2δ_s); without the allowance the start is refused, as is an allowance below δ_s.
+  json j = drop_scene();
+  const io::SceneConfig plain = io::parse_scene(j);
+  const double r = 0.005, m = 2500 * 4.0 / 3.0 * M_PI * r * r * r;
+  const double estar = dem::effective_youngs_modulus(plain.materials[0], plain.materials[1]);
+  const double delta = std::pow(m * 9.81 / (4.0 / 3.0 * estar * std::sqrt(r)), 2.0 / 3.0);
+  j["particles"][0]["position"] = {0, 0, r - delta};
+  j["duration"] = 0.05;
+  CHECK(error_field(j) == "particles[0]");
+  j["initial_overlaps"] = json::array({{{"between", {"walls[0]", "particles[0]"}}, {"up_to", 0.5 * delta}}});
+  CHECK(error_field(j) == "particles[0]");
+  j["initial_overlaps"][0]["up_to"] = 1.5 * delta;
+  const io::SceneConfig c = io::parse_scene(j);
+  CHECK(io::to_json(io::parse_scene(io::to_json(c))) == io::to_json(c));
+  CHECK_FALSE(io::to_json(plain).contains("initial_overlaps"));  // other scenes' canonical form is unchanged
+  const fs::path dir = fresh_dir("resting");
+  io::SceneRunOptions options;
+  options.output_directory = dir.string();
+  io::run_scene(c, options);
+  const auto table = core::CsvTable::read((dir / "energy.csv").string());
+  double worst = 0, fastest = 0;
+  for (std::size_t k = 0; k < table.rows(); ++k) {
+    worst = std::max(worst, std::abs(table.number(k, "p0_z") - (r - delta)));
+    fastest = std::max(fastest, std::abs(table.number(k, "p0_vz")));
+  }
+  MESSAGE(fmt::format("static overlap {:.4g} m: the centre stays within {:.3g} m of it, |vz| <= {:.3g} m/s", delta, worst, fastest));
+  CHECK(worst < 0.01 * delta);
+  CHECK(table.number(table.rows() - 1, "contacts") == 1.0);
+  for (const auto& [bad, field] : std::vector<std::pair<json, std::string>>{
+           {{{"between", {"walls[0]", "walls[0]"}}, {"up_to", 1e-6}}, "initial_overlaps[0].between"},
+           {{{"between", {"particles[7]", "walls[0]"}}, {"up_to", 1e-6}}, "initial_overlaps[0].between[0]"},
+           {{{"between", {"particle 0", "walls[0]"}}, {"up_to", 1e-6}}, "initial_overlaps[0].between[0]"},
+           {{{"between", {"particles[0]", "walls[0]"}}, {"up_to", -1}}, "initial_overlaps[0].up_to"}}) {
+    json b = j;
+    b["initial_overlaps"][0] = bad;
+    CHECK(error_field(b) == field);
+  }
+  fs::remove_all(dir);
+}

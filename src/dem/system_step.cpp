@@ -279,8 +279,12 @@ void System::report_instability() const {
   throw InstabilityError("instability detected " + when);
 }
 
-void System::check_no_overlaps() const {
+void System::check_no_overlaps(const OverlapAllowance& allowed) const {
   sync_if_stale();
+  const auto body = [&](std::size_t i) {
+    return body_of_[i] >= 0 ? BodyRef{BodyRef::Kind::clump, static_cast<std::size_t>(body_of_[i])} : BodyRef{BodyRef::Kind::particle, id_of_[i]};
+  };
+  const auto meant = [&](const BodyRef& a, const BodyRef& b, double overlap) { return allowed && allowed(a, b, overlap); };
   const std::size_t n = x_.size();
   auto min_image = [&](Vec3 d) {
     for (int a = 0; a < 3; ++a)
@@ -314,19 +318,20 @@ void System::check_no_overlaps() const {
       if (axis >= 0 && x_[j][axis] - x_[i][axis] > 2.0 * rmax) break;
       if (body_of_[i] >= 0 && body_of_[i] == body_of_[j]) continue;
       const double d = min_image(x_[i] - x_[j]).norm();
-      if (d < radius_[i] + radius_[j])
+      if (d < radius_[i] + radius_[j] && !meant(body(i), body(j), radius_[i] + radius_[j] - d))
         throw InputError(fmt::format("particles[{}]", std::max(id_of_[i], id_of_[j])),
                          fmt::format("overlaps particle {} by {:.3g} m in the initial state", std::min(id_of_[i], id_of_[j]),
                                      radius_[i] + radius_[j] - d));
     }
     for (std::size_t k = 0; k < meshes_.size(); ++k)
       for (const MeshContact& mc : meshes_[k].mesh.sphere_contacts(x_[i], radius_[i]))
-        throw InputError(fmt::format("particles[{}]", id_of_[i]),
-                         fmt::format("overlaps mesh {} (triangle {}) by {:.3g} m in the initial state", k, mc.triangle,
-                                     radius_[i] - mc.distance));
+        if (!meant(body(i), BodyRef{BodyRef::Kind::mesh, k}, radius_[i] - mc.distance))
+          throw InputError(fmt::format("particles[{}]", id_of_[i]),
+                           fmt::format("overlaps mesh {} (triangle {}) by {:.3g} m in the initial state", k, mc.triangle,
+                                       radius_[i] - mc.distance));
     for (std::size_t k = 0; k < walls_.size(); ++k) {
       const double overlap = wall_overlap(i, walls_[k]);
-      if (overlap > 0.0)
+      if (overlap > 0.0 && !meant(body(i), BodyRef{BodyRef::Kind::wall, k}, overlap))
         throw InputError(fmt::format("particles[{}]", id_of_[i]),
                          fmt::format("overlaps wall {} by {:.3g} m in the initial state", k, overlap));
     }

@@ -1,12 +1,15 @@
 // Building a scene: SceneConfig -> dem::System with its walls, meshes, particles, clumps and factories, and the time step.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 #include <fmt/format.h>
 #include <limits>
 
 #include "demcal/core/error.hpp"
 #include "demcal/dem/time_step.hpp"
 #include "demcal/io/scene.hpp"
+#include "scene_internal.hpp"
 
 namespace demcal::io {
 
@@ -142,8 +145,21 @@ Scene build_scene(const SceneConfig& s) {
   const double steps = std::ceil(s.duration / dt - 1e-9);
   if (steps > 1e12)
     throw InputError("duration", fmt::format("needs {:.3g} steps of {} s; at most 1e12 are allowed", steps, dt));
+  // The overlaps the scene allows, by pair of bodies (either order), each up to its stated depth.
+  std::vector<std::tuple<dem::System::BodyRef, dem::System::BodyRef, double>> allowed;
+  for (std::size_t k = 0; k < s.initial_overlaps.size(); ++k) {
+    const auto& o = s.initial_overlaps[k];
+    const std::string f = fmt::format("initial_overlaps[{}].between", k);
+    allowed.emplace_back(detail::scene_body(s, o.between[0], f + "[0]"), detail::scene_body(s, o.between[1], f + "[1]"), o.up_to);
+  }
+  const auto meant = [&](const dem::System::BodyRef& a, const dem::System::BodyRef& b, double overlap) {
+    return std::any_of(allowed.begin(), allowed.end(), [&](const auto& e) {
+      const auto& [p, q, up_to] = e;
+      return ((p == a && q == b) || (p == b && q == a)) && overlap <= up_to;
+    });
+  };
   try {
-    sys.check_no_overlaps();
+    sys.check_no_overlaps(meant);
   } catch (const InputError& e) {
     // The System names particles by index; a clump member is named by its clump instead.
     unsigned long i = 0;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "demcal/core/error.hpp"
+#include "demcal/dem/system.hpp"
 #include "demcal/io/scene.hpp"
 
 namespace demcal::io::detail {
@@ -52,5 +53,9 @@ dem::Vec3 optional_vector3(const json& j, const char* key, const std::string& fi
 const json& optional_array(const json& j, const char* key, const std::string& field);  // absent: []
 // Index of the material v names; an unknown name lists the defined ones.
 std::size_t material_index(const std::vector<dem::Material>& materials, const json& v, const std::string& field);
+
+// The body a scene names as "particles[i]", "clumps[k]", "walls[k]" or "meshes[k]" (an InputError
+// naming `field` when it is none of these or out of range). Defined in scene_validate.cpp.
+dem::System::BodyRef scene_body(const SceneConfig& s, const std::string& name, const std::string& field);
 
 }  // namespace demcal::io::detail

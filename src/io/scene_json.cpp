@@ -103,6 +103,8 @@ json to_json(const SceneConfig& s) {
     if (m.pivot) e["pivot"] = vec(*m.pivot);  // unset: derived from the mesh, which the JSON does not hold
     j["meshes"].push_back(e);
   }
+  // Written only when the scene has some, so the canonical form (and scene_hash) of other scenes is unchanged.
+  for (const auto& o : s.initial_overlaps) j["initial_overlaps"].push_back({{"between", {o.between[0], o.between[1]}}, {"up_to", o.up_to}});
   j["periodic"] = json::array();
   for (const auto& p : s.periodic)
     j["periodic"].push_back({{"axis", p.axis >= 0 && p.axis < 3 ? axis_names[p.axis] : "?"}, {"lo", p.lo}, {"hi", p.hi}});

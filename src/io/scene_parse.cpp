@@ -256,6 +256,19 @@ void read_periodic(const json& j, SceneConfig& s) {
                });
 }
 
+void read_initial_overlaps(const json& j, SceneConfig& s) {
+  read_entries(optional_array(j, "initial_overlaps", ""), "initial_overlaps", {"between", "up_to"}, s.initial_overlaps,
+               [](const json& e, const std::string& f, std::size_t) {
+                 const json& between = member(e, "between", f);
+                 if (!between.is_array() || between.size() != 2)
+                   throw InputError(f + ".between", "must be two bodies, e.g. [\"particles[0]\", \"walls[0]\"]");
+                 SceneInitialOverlap o;
+                 for (std::size_t k = 0; k < 2; ++k) o.between[k] = text(between[k], fmt::format("{}.between[{}]", f, k));
+                 o.up_to = number(e, "up_to", f);
+                 return o;
+               });
+}
+
 // Gravity, the time step, the duration and the thread count.
 void read_run(const json& j, SceneConfig& s) {
   s.gravity = optional_vector3(j, "gravity", "", s.gravity);
@@ -311,7 +324,7 @@ void read_outputs(const json& j, SceneConfig& s) {
 
 SceneConfig parse_scene(const json& j, const std::string& base_directory) {
   require_object(j, "", {"schema", "name", "description", "materials", "interactions", "particles", "templates",
-                         "clumps", "factories", "walls", "meshes", "periodic", "gravity", "time_step", "duration",
+                         "clumps", "factories", "walls", "meshes", "periodic", "initial_overlaps", "gravity", "time_step", "duration",
                          "threads", "scaling", "seed", "outputs"});
   const std::string schema = text(j, "schema", "");
   if (schema != scene_schema) throw InputError("schema", fmt::format("is '{}'; expected '{}'", schema, scene_schema));
@@ -329,6 +342,7 @@ SceneConfig parse_scene(const json& j, const std::string& base_directory) {
   read_factories(j, s);
   read_walls_and_meshes(j, s);
   read_periodic(j, s);
+  read_initial_overlaps(j, s);
   read_run(j, s);
   read_scaling(j, s);
   read_outputs(j, s);

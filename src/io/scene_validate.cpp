@@ -1,9 +1,11 @@
 // Scene validation: the range checks of every section, each field named by its JSON path.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
 #include <set>
+#include <tuple>
 
 #include "demcal/core/error.hpp"
 #include "demcal/io/scene.hpp"
@@ -247,6 +249,44 @@ void validate_outputs(const SceneConfig& s) {
 
 }  // namespace
 
+dem::System::BodyRef detail::scene_body(const SceneConfig& s, const std::string& name, const std::string& field) {
+  using Kind = dem::System::BodyRef::Kind;
+  const std::array<std::tuple<const char*, Kind, std::size_t>, 4> sections{{{"particles", Kind::particle, s.particles.size()},
+                                                                            {"clumps", Kind::clump, s.clumps.size()},
+                                                                            {"walls", Kind::wall, s.walls.size()},
+                                                                            {"meshes", Kind::mesh, s.meshes.size()}}};
+  for (const auto& [section, kind, count] : sections) {
+    const std::string prefix = std::string(section) + "[";
+    if (!name.starts_with(prefix) || !name.ends_with("]")) continue;
+    const std::string digits = name.substr(prefix.size(), name.size() - prefix.size() - 1);
+    if (digits.empty() || digits.size() > 9 || !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      break;
+    const std::size_t index = std::stoul(digits);
+    if (index >= count)
+      throw InputError(field, fmt::format("'{}': the scene has {} {}", name, count, section));
+    return {kind, index};
+  }
+  throw InputError(field, fmt::format("'{}' names no body; write particles[i], clumps[k], walls[k] or meshes[k]", name));
+}
+
+namespace {
+
+// Each allowed initial overlap: two distinct bodies, at least one of them a particle or clump, up_to > 0.
+void validate_initial_overlaps(const SceneConfig& s) {
+  using Kind = dem::System::BodyRef::Kind;
+  for (std::size_t k = 0; k < s.initial_overlaps.size(); ++k) {
+    const std::string f = fmt::format("initial_overlaps[{}]", k);
+    const auto& o = s.initial_overlaps[k];
+    const auto a = detail::scene_body(s, o.between[0], f + ".between[0]"), b = detail::scene_body(s, o.between[1], f + ".between[1]");
+    if (a == b) throw InputError(f + ".between", "names the same body twice");
+    const auto fixed = [](const dem::System::BodyRef& r) { return r.kind == Kind::wall || r.kind == Kind::mesh; };
+    if (fixed(a) && fixed(b)) throw InputError(f + ".between", "walls and meshes never overlap-check each other: name a particle or clump");
+    require_positive(f + ".up_to", o.up_to);
+  }
+}
+
+}  // namespace
+
 void validate(const SceneConfig& s) {
   validate_materials(s);
   validate_interactions(s);
@@ -257,6 +297,7 @@ void validate(const SceneConfig& s) {
   validate_walls(s);
   validate_meshes(s);
   validate_periodic(s);
+  validate_initial_overlaps(s);
   validate_run(s);
   validate_outputs(s);
   if (s.particles.empty() && s.clumps.empty() && s.factories.empty())

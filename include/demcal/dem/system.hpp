@@ -11,6 +11,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -156,8 +157,18 @@ public:
   void set_scaling(const ParticleScaling& s);
   const ParticleScaling& scaling() const { return scaling_; }
 
-  // Throws InputError naming the pair if any two particles (or a particle and a wall) overlap.
-  void check_no_overlaps() const;
+  // A body of the initial-overlap check: a particle outside clumps (by index), a clump, a plane
+  // wall or a mesh (by their indices).
+  struct BodyRef {
+    enum class Kind { particle, clump, wall, mesh } kind;
+    std::size_t index;
+    bool operator==(const BodyRef&) const = default;
+  };
+  // Whether a start with bodies a and b overlapping by δ [m] is meant (a resting contact at its static overlap).
+  using OverlapAllowance = std::function<bool(const BodyRef& a, const BodyRef& b, double overlap)>;
+  // Throws InputError naming the pair if any two particles (or a particle and a wall or mesh)
+  // overlap, unless `allowed` accepts that pair at that overlap.
+  void check_no_overlaps(const OverlapAllowance& allowed = {}) const;
 
   void step();
   void run(long steps) {

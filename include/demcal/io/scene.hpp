@@ -9,6 +9,7 @@
 // The format is documented key by key in data/scenes/README.md.
 #pragma once
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -80,6 +81,13 @@ struct SceneTimeStep {
   std::optional<double> rayleigh_fraction;  // Δt = f·T_R, T_R the smallest Rayleigh time [-]
 };
 
+// A start with two bodies overlapping, allowed explicitly (a resting contact at its static overlap):
+// the bodies as "particles[i]", "clumps[k]", "walls[k]" or "meshes[k]", and the largest overlap meant [m].
+struct SceneInitialOverlap {
+  std::array<std::string, 2> between;
+  double up_to = 0.0;
+};
+
 struct SceneOutputs {
   std::string directory = "simulate-out";
   std::optional<double> interval;  // [s] between snapshots / CSV rows; required by any output
@@ -105,6 +113,7 @@ struct SceneConfig {
   std::vector<dem::PlaneWall> walls;
   std::vector<SceneMesh> meshes;
   std::vector<ScenePeriodic> periodic;
+  std::vector<SceneInitialOverlap> initial_overlaps;
   dem::Vec3 gravity = dem::Vec3(0.0, 0.0, -9.81);  // [m/s²]
   SceneTimeStep time_step;
   double duration = 0.0;  // simulated time [s]
