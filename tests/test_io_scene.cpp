@@ -3,7 +3,9 @@
 #include <doctest/doctest.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
+#include <functional>
 #include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
@@ -18,6 +20,7 @@
 #include "demcal/core/error.hpp"
 #include "demcal/dem/time_step.hpp"
 #include "demcal/io/scene.hpp"
+#include "demcal/io/scene_motion.hpp"
 #include "demcal/io/scene_run.hpp"
 #include "demcal/io/vtk_output.hpp"
 #include "support.hpp"
@@ -378,4 +381,48 @@ TEST_CASE("scene: a start at a stated overlap is allowed per pair of bodies, and
     CHECK(error_field(b) == field);
   }
   fs::remove_all(dir);
+}
+
+TEST_CASE("scene: motion schedules drive a wall and a fixed sphere piecewise (approach, hold, separate), and gravity changes at a time") {
+  json j = drop_scene();
+  j["motions"] = json::array({{{"body", "walls[0]"},
+                               {"segments", json::array({{{"until", 0.01}, {"velocity", {0, 0, 0.1}}},
+                                                         {{"until", 0.02}},
+                                                         {{"velocity", {0, 0, -0.1}}}})}},
+                              {{"body", "particles[1]"},
+                               {"segments", json::array({{{"until", 0.015}, {"velocity", {-0.2, 0, 0}}, {"angular_velocity", {0, 0, 3}}}})}}});
+  j["gravity_changes"] = json::array({{{"at", 0.005}, {"gravity", {0, 0, 0}}}, {{"at", 0.025}, {"gravity", {0, 0, -1}}}});
+  j["duration"] = 0.03;
+  const io::SceneConfig c = io::parse_scene(j);
+  CHECK(io::to_json(io::parse_scene(io::to_json(c))) == io::to_json(c));
+  io::Scene scene = io::build_scene(c);
+  dem::System& sys = scene.system;
+  io::MotionSchedule motions(c);
+  const double dt = sys.time_step();
+  while (sys.time() < 0.03 - 0.5 * dt) {
+    motions.apply(sys);
+    sys.step();
+    if (std::abs(sys.time() - 0.0125) < 0.5 * dt) CHECK(sys.wall(0).velocity.z() == 0.0);  // holding
+  }
+  const double t = sys.time();
+  // Wall: up 1 mm, held, down from 0.02 s: z = 0.001 − 0.1 (t − 0.02), to within a step's travel.
+  CHECK(std::abs(sys.wall(0).point.z() - (0.001 - 0.1 * (t - 0.02))) <= 0.2 * dt + 1e-12);
+  // The fixed sphere moved 3 mm in −x and stopped when its only segment ended; its spin too.
+  CHECK(std::abs(sys.position(1).x() - (0.1 - 0.2 * 0.015)) <= 0.2 * dt + 1e-12);
+  CHECK(sys.velocity(1).norm() == 0.0);
+  CHECK(sys.angular_velocity(1).norm() == 0.0);
+  // The free sphere fell for 5 ms at 9.81, floated for 20 ms, then fell at 1 m/s² (it is 25 mm up: no contact).
+  CHECK(sys.velocity(0).z() == doctest::Approx(-9.81 * 0.005 - 1.0 * (t - 0.025)).epsilon(0.01));
+  // Bad schedules name the field.
+  for (const auto& [edit, field] : std::vector<std::pair<std::function<void(json&)>, std::string>>{
+           {[](json& b) { b["motions"][0]["body"] = "particles[0]"; }, "motions[0].body"},  // a free sphere
+           {[](json& b) { b["motions"][1]["body"] = "walls[0]"; }, "motions[1].body"},      // driven twice
+           {[](json& b) { b["motions"][0]["segments"][1]["until"] = 0.005; }, "motions[0].segments[1].until"},
+           {[](json& b) { b["motions"][0]["segments"][0].erase("until"); }, "motions[0].segments[0].until"},
+           {[](json& b) { b["motions"][0]["segments"] = json::array(); }, "motions[0].segments"},
+           {[](json& b) { b["gravity_changes"][1]["at"] = 0.001; }, "gravity_changes[1].at"}}) {
+    json b = j;
+    edit(b);
+    CHECK(error_field(b) == field);
+  }
 }

@@ -103,7 +103,18 @@ json to_json(const SceneConfig& s) {
     if (m.pivot) e["pivot"] = vec(*m.pivot);  // unset: derived from the mesh, which the JSON does not hold
     j["meshes"].push_back(e);
   }
-  // Written only when the scene has some, so the canonical form (and scene_hash) of other scenes is unchanged.
+  // These three are written only when the scene has some, so the canonical form (and scene_hash) of
+  // other scenes is unchanged.
+  for (const auto& m : s.motions) {
+    json segments = json::array();
+    for (const auto& g : m.segments) {
+      json e{{"velocity", vec(g.velocity)}, {"angular_velocity", vec(g.angular_velocity)}};
+      if (!std::isinf(g.until)) e["until"] = g.until;
+      segments.push_back(e);
+    }
+    j["motions"].push_back({{"body", m.body}, {"segments", segments}});
+  }
+  for (const auto& c : s.gravity_changes) j["gravity_changes"].push_back({{"at", c.at}, {"gravity", vec(c.gravity)}});
   for (const auto& o : s.initial_overlaps) j["initial_overlaps"].push_back({{"between", {o.between[0], o.between[1]}}, {"up_to", o.up_to}});
   j["periodic"] = json::array();
   for (const auto& p : s.periodic)

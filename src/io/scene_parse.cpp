@@ -269,6 +269,26 @@ void read_initial_overlaps(const json& j, SceneConfig& s) {
                });
 }
 
+void read_motions(const json& j, SceneConfig& s) {
+  read_entries(optional_array(j, "motions", ""), "motions", {"body", "segments"}, s.motions, [](const json& e, const std::string& f, std::size_t) {
+    SceneMotion m;
+    m.body = text(e, "body", f);
+    const std::string sf = f + ".segments";
+    const json& segments = member(e, "segments", f);
+    if (!segments.is_array() || segments.empty()) throw InputError(sf, "must be a non-empty array of {until, velocity, angular_velocity}");
+    read_entries(segments, sf.c_str(), {"until", "velocity", "angular_velocity"}, m.segments, [](const json& g, const std::string& gf, std::size_t) {
+      MotionSegment seg;
+      if (g.contains("until")) seg.until = number(g, "until", gf);
+      seg.velocity = optional_vector3(g, "velocity", gf, Vec3::Zero());
+      seg.angular_velocity = optional_vector3(g, "angular_velocity", gf, Vec3::Zero());
+      return seg;
+    });
+    return m;
+  });
+  read_entries(optional_array(j, "gravity_changes", ""), "gravity_changes", {"at", "gravity"}, s.gravity_changes,
+               [](const json& e, const std::string& f, std::size_t) { return GravityChange{number(e, "at", f), vector3(e, "gravity", f)}; });
+}
+
 // Gravity, the time step, the duration and the thread count.
 void read_run(const json& j, SceneConfig& s) {
   s.gravity = optional_vector3(j, "gravity", "", s.gravity);
@@ -324,7 +344,7 @@ void read_outputs(const json& j, SceneConfig& s) {
 
 SceneConfig parse_scene(const json& j, const std::string& base_directory) {
   require_object(j, "", {"schema", "name", "description", "materials", "interactions", "particles", "templates",
-                         "clumps", "factories", "walls", "meshes", "periodic", "initial_overlaps", "gravity", "time_step", "duration",
+                         "clumps", "factories", "walls", "meshes", "periodic", "initial_overlaps", "motions", "gravity_changes", "gravity", "time_step", "duration",
                          "threads", "scaling", "seed", "outputs"});
   const std::string schema = text(j, "schema", "");
   if (schema != scene_schema) throw InputError("schema", fmt::format("is '{}'; expected '{}'", schema, scene_schema));
@@ -343,6 +363,7 @@ SceneConfig parse_scene(const json& j, const std::string& base_directory) {
   read_walls_and_meshes(j, s);
   read_periodic(j, s);
   read_initial_overlaps(j, s);
+  read_motions(j, s);
   read_run(j, s);
   read_scaling(j, s);
   read_outputs(j, s);

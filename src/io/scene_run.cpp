@@ -12,6 +12,7 @@
 #include "demcal/core/error.hpp"
 #include "demcal/core/parameter_set.hpp"
 #include "demcal/core/version.hpp"
+#include "demcal/io/scene_motion.hpp"
 #include "demcal/io/vtk_output.hpp"
 
 namespace demcal::io {
@@ -159,8 +160,11 @@ SceneRunSummary run_scene(const SceneConfig& config, const SceneRunOptions& opti
   // which would drift), and on the last step.
   long next_output = 1;
   const auto output_due = [&] { return sys.time() >= next_output * o.interval.value_or(0.0) - 0.5 * dt; };
+  MotionSchedule motions(config);
+  if (!motions.empty()) motions.apply(sys);  // the state at t = 0 is the schedule's
   if (any_output) write_outputs();
   for (step = 0; step < total_steps;) {
+    if (!motions.empty()) motions.apply(sys);
     for (std::size_t k = 0; k < scene.factories.size(); ++k)
       if (step % scene.factory_update_steps[k] == 0) scene.factories[k].update(sys);
     sys.step();

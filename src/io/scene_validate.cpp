@@ -285,6 +285,33 @@ void validate_initial_overlaps(const SceneConfig& s) {
   }
 }
 
+// Each motion: a wall, a mesh or a fixed sphere, named once; segment times increasing, only the last open.
+void validate_motions(const SceneConfig& s) {
+  using Kind = dem::System::BodyRef::Kind;
+  std::set<std::string> named;
+  for (std::size_t k = 0; k < s.motions.size(); ++k) {
+    const std::string f = fmt::format("motions[{}]", k);
+    const SceneMotion& m = s.motions[k];
+    const auto body = detail::scene_body(s, m.body, f + ".body");
+    if (body.kind == Kind::clump || (body.kind == Kind::particle && !s.particles[body.index].fixed))
+      throw InputError(f + ".body", fmt::format("'{}' is free: a motion drives a wall, a mesh or a fixed sphere", m.body));
+    if (!named.insert(m.body).second) throw InputError(f + ".body", fmt::format("'{}' has a motion already", m.body));
+    double previous = 0.0;
+    for (std::size_t g = 0; g < m.segments.size(); ++g) {
+      const double until = m.segments[g].until;
+      const std::string gf = fmt::format("{}.segments[{}].until", f, g);
+      if (std::isinf(until) && g + 1 < m.segments.size()) throw InputError(gf, "is required on every segment but the last");
+      if (!(until > previous)) throw InputError(gf, fmt::format("value {} must be after the previous segment's end ({} s)", until, previous));
+      previous = until;
+    }
+  }
+  for (std::size_t k = 0; k < s.gravity_changes.size(); ++k) {
+    const double at = s.gravity_changes[k].at, previous = k > 0 ? s.gravity_changes[k - 1].at : -1.0;
+    if (!(at >= 0.0) || !(at > previous))
+      throw InputError(fmt::format("gravity_changes[{}].at", k), fmt::format("value {} must be >= 0 and after the previous change", at));
+  }
+}
+
 }  // namespace
 
 void validate(const SceneConfig& s) {
@@ -298,6 +325,7 @@ void validate(const SceneConfig& s) {
   validate_meshes(s);
   validate_periodic(s);
   validate_initial_overlaps(s);
+  validate_motions(s);
   validate_run(s);
   validate_outputs(s);
   if (s.particles.empty() && s.clumps.empty() && s.factories.empty())

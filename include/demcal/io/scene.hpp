@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -88,6 +89,24 @@ struct SceneInitialOverlap {
   double up_to = 0.0;
 };
 
+// A piecewise-constant motion of a wall, a mesh or a fixed sphere (approach, hold, separate):
+// segment k holds from the previous segment's `until` to its own [s]; the last may hold for ever.
+// A change takes effect at the first step that starts at or after its time.
+struct MotionSegment {
+  double until = std::numeric_limits<double>::infinity();
+  dem::Vec3 velocity = dem::Vec3::Zero();          // [m/s]
+  dem::Vec3 angular_velocity = dem::Vec3::Zero();  // [rad/s], about the wall's or mesh's pivot
+};
+struct SceneMotion {
+  std::string body;  // "walls[k]", "meshes[k]" or "particles[i]" of a fixed sphere
+  std::vector<MotionSegment> segments;
+};
+// Gravity from time `at` on [s], [m/s²].
+struct GravityChange {
+  double at = 0.0;
+  dem::Vec3 gravity = dem::Vec3::Zero();
+};
+
 struct SceneOutputs {
   std::string directory = "simulate-out";
   std::optional<double> interval;  // [s] between snapshots / CSV rows; required by any output
@@ -114,6 +133,8 @@ struct SceneConfig {
   std::vector<SceneMesh> meshes;
   std::vector<ScenePeriodic> periodic;
   std::vector<SceneInitialOverlap> initial_overlaps;
+  std::vector<SceneMotion> motions;
+  std::vector<GravityChange> gravity_changes;  // in time order
   dem::Vec3 gravity = dem::Vec3(0.0, 0.0, -9.81);  // [m/s²]
   SceneTimeStep time_step;
   double duration = 0.0;  // simulated time [s]
