@@ -120,6 +120,9 @@ find_program(DEMCAL_PYTHON3 NAMES python3)
 if(DEMCAL_PYTHON3)
   add_test(NAME "json schemas: every bundled example validates, and broken ones are refused"
            COMMAND ${DEMCAL_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/schemas/check_schemas.py ${PROJECT_SOURCE_DIR})
+  # Every documented demcal command line parses (DEMCAL_PARSE_ONLY: nothing is run).
+  add_test(NAME "docs: every demcal command in the README and docs parses"
+           COMMAND ${DEMCAL_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/docs/check_doc_commands.py ${PROJECT_SOURCE_DIR} $<TARGET_FILE:demcal>)
 else()
   message(WARNING "python3 not found: the JSON schema test (tests/schemas/check_schemas.py) is not registered")
 endif()

@@ -1,5 +1,6 @@
 // demcal command line: one subcommand per job (doe, fit, paper-tables, export, simulate, bench, lab).
 #include <CLI/CLI.hpp>
+#include <cstdlib>
 #include <iostream>
 
 #include "commands.hpp"
@@ -20,6 +21,9 @@ int main(int argc, char** argv) {
   demcal::cli::add_sweep_command(app);
   demcal::cli::add_calibrate_command(app);
   demcal::cli::add_loop_command(app);
+  // DEMCAL_PARSE_ONLY=1: parse and check the command line, run nothing (the docs' commands are checked
+  // so). The main app's parse-complete callback comes after every check and before any subcommand runs.
+  if (std::getenv("DEMCAL_PARSE_ONLY")) app.parse_complete_callback([] { throw CLI::Success(); });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
