@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
 #include <memory>
@@ -21,6 +22,7 @@
 #include <vector>
 
 #include "demcal/calib/executor.hpp"
+#include "support.hpp"
 #include "demcal/calib/run_store.hpp"
 #include "demcal/core/error.hpp"
 #include "demcal/core/version.hpp"
@@ -35,6 +37,7 @@ using demcal::lab::IdentityTestConfig;
 using demcal::lab::Responses;
 using demcal::lab::RunOptions;
 using nlohmann::json;
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -497,10 +500,10 @@ TEST_CASE("kill-and-resume: a batch killed with SIGKILL resumes without rerunnin
     _exit(rc);  // never back into the test runner
   }
 
-  RunStore store(tmp.path);
+  RunStore watcher(tmp.path, RunStore::Access::read);  // the child holds the write lock
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   bool child_exited = false;
-  while (store.count() < 5 && std::chrono::steady_clock::now() < deadline) {
+  while (watcher.count() < 5 && std::chrono::steady_clock::now() < deadline) {
     int status = 0;
     if (waitpid(child, &status, WNOHANG) == child) {
       child_exited = true;
@@ -516,6 +519,7 @@ TEST_CASE("kill-and-resume: a batch killed with SIGKILL resumes without rerunnin
     CHECK(WTERMSIG(status) == SIGKILL);
   }
   REQUIRE_FALSE(child_exited);  // the child must die by the kill, mid-batch
+  RunStore store(tmp.path);  // its lock died with it
   const std::size_t stored_by_child = store.count();
   CHECK(stored_by_child >= 5);
   REQUIRE(stored_by_child < n);
@@ -543,4 +547,57 @@ TEST_CASE("kill-and-resume: a batch killed with SIGKILL resumes without rerunnin
     CAPTURE(i);
     CHECK(text(resumed[i]) == text(uninterrupted[i]));
   }
+}
+
+TEST_CASE("run store: a second writer is refused at once and told who holds the store; a reader is not; the lock dies with its holder") {
+  const auto dir = test_support::fresh_dir("store_lock");
+  fs::create_directories(dir);
+  const std::string path = (dir / "runs.db").string();
+  {
+    RunStore first(path);
+    try {
+      RunStore second(path);
+      FAIL("expected an InputError");
+    } catch (const InputError& e) {
+      CHECK(e.field() == path);
+      CHECK(std::string(e.what()).find(fmt::format("is in use by demcal process {} on ", ::getpid())) != std::string::npos);
+      CHECK(std::string(e.what()).find("another --out or --store") != std::string::npos);
+    }
+    RunStore reader(path, RunStore::Access::read);
+    CHECK(reader.count() == 0);
+  }
+  RunStore again(path);  // the first closed: free
+  CHECK(again.count() == 0);
+  // A holder killed with SIGKILL leaves its lock file, not its lock. The child says through a pipe
+  // when it holds the store (a probe open would take the lock itself).
+  const std::string other = (dir / "killed.db").string();
+  int ready[2];
+  REQUIRE(::pipe(ready) == 0);
+  std::fflush(nullptr);
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    ::close(ready[0]);
+    try {
+      RunStore held(other);
+      const char byte = 1;
+      if (::write(ready[1], &byte, 1) != 1) ::_exit(2);
+      ::pause();
+    } catch (...) {
+      ::_exit(3);
+    }
+    ::_exit(0);
+  }
+  ::close(ready[1]);
+  char byte = 0;
+  REQUIRE(::read(ready[0], &byte, 1) == 1);
+  ::close(ready[0]);
+  const std::string held_by = fmt::format("is in use by demcal process {} on ", child);
+  CHECK_THROWS_WITH_AS(RunStore{other}, doctest::Contains(held_by.c_str()), InputError);
+  ::kill(child, SIGKILL);
+  ::waitpid(child, nullptr, 0);
+  CHECK(fs::exists(other + ".lock"));
+  CHECK_NOTHROW(RunStore{other});
+  CHECK_THROWS_AS(RunStore((dir / "absent.db").string(), RunStore::Access::read), InputError);  // a reader creates nothing
+  fs::remove_all(dir);
 }

@@ -52,7 +52,7 @@ int run_cli(const std::string& args) {
 std::size_t stored_runs(const fs::path& db) {
   if (!fs::exists(db)) return 0;
   try {
-    return demcal::calib::RunStore(db.string()).count();
+    return demcal::calib::RunStore(db.string(), demcal::calib::RunStore::Access::read).count();
   } catch (const std::exception&) {
     return 0;  // the other process is still creating the store
   }

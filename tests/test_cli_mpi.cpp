@@ -53,8 +53,9 @@ TEST_CASE("calibrate under mpirun -np 2: the serial result, each run stored once
   const auto expected = values(dir / "serial" / "parameters.json");
   CHECK(values(dir / "mpi" / "parameters.json") == expected);  // exact: the runs and the fits are the same
 
-  demcal::calib::RunStore serial_store((dir / "serial" / "runs.db").string());
-  demcal::calib::RunStore mpi_store((dir / "mpi" / "runs.db").string());
+  // Readers: the resume below takes the store's write lock while these stay open.
+  demcal::calib::RunStore serial_store((dir / "serial" / "runs.db").string(), demcal::calib::RunStore::Access::read);
+  demcal::calib::RunStore mpi_store((dir / "mpi" / "runs.db").string(), demcal::calib::RunStore::Access::read);
   std::set<std::string> serial_keys, mpi_keys;
   for (const auto& r : serial_store.rows()) serial_keys.insert(r.key);
   std::map<std::string, std::size_t> by_place;

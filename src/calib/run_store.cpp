@@ -11,6 +11,12 @@
 #include <stdexcept>
 #include <utility>
 
+#include <cerrno>
+#include <cstring>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include "demcal/core/error.hpp"
 #include "demcal/core/version.hpp"
 
@@ -228,23 +234,62 @@ lab::Responses responses_from_json(const nlohmann::json& j) {
 // ---------------------------------------------------------------------------------------------
 // The store
 
-RunStore::RunStore(std::string path) : path_(std::move(path)) {
+namespace {
+
+// Takes the exclusive lock of a writing store, or says who holds it. The lock file stays behind: its
+// content is only a note, the flock is what counts (the kernel drops it with the process).
+int lock_store(const std::string& path) {
+  const std::string lock_path = path + ".lock";
+  const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw InputError(path, fmt::format("cannot create the store's lock file {}: {}", lock_path, std::strerror(errno)));
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    char holder[512] = {0};
+    const ssize_t n = ::pread(fd, holder, sizeof holder - 1, 0);
+    ::close(fd);
+    std::string who = n > 0 ? std::string(holder, static_cast<std::size_t>(n)) : std::string("another process");
+    while (!who.empty() && (who.back() == '\n' || who.back() == ' ')) who.pop_back();
+    if (err == EWOULDBLOCK)
+      throw InputError(path, fmt::format("is in use by {} (lock {}): two campaigns on one store would both run every run; "
+                                         "wait for it to finish, or give this one another --out or --store",
+                                         who, lock_path));
+    throw InputError(path, fmt::format("cannot lock {}: {}", lock_path, std::strerror(err)));
+  }
+  char host[256] = {0};
+  ::gethostname(host, sizeof host - 1);
+  const std::string note = fmt::format("demcal process {} on {} since {}\n", ::getpid(), host, utc_now());
+  if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, note.data(), note.size(), 0) != static_cast<ssize_t>(note.size())) {
+    ::close(fd);
+    throw InputError(path, fmt::format("cannot write the store's lock file {}: {}", lock_path, std::strerror(errno)));
+  }
+  return fd;
+}
+
+}  // namespace
+
+RunStore::RunStore(std::string path, Access access) : path_(std::move(path)), access_(access) {
   if (path_.empty()) throw InputError("run store", "the path must not be empty");
+  if (access_ == Access::write && !in_memory()) lock_fd_ = lock_store(path_);
   try {
     open_or_create();
   } catch (...) {
     sqlite3_close_v2(db_);
     db_ = nullptr;
+    if (lock_fd_ >= 0) ::close(lock_fd_);
     throw;
   }
 }
 
-RunStore::~RunStore() { sqlite3_close_v2(db_); }
+RunStore::~RunStore() {
+  sqlite3_close_v2(db_);
+  if (lock_fd_ >= 0) ::close(lock_fd_);
+}
 
 void RunStore::open_or_create() {
   // The store's own mutex serializes use of the connection, so SQLite's per-connection mutex is not needed.
-  const int rc = sqlite3_open_v2(path_.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
-                                 nullptr);
+  // A reader opens read-write without create: a WAL reader writes the -shm index, never the database.
+  const int mode = access_ == Access::write ? SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE : SQLITE_OPEN_READWRITE;
+  const int rc = sqlite3_open_v2(path_.c_str(), &db_, mode | SQLITE_OPEN_NOMUTEX, nullptr);
   if (rc != SQLITE_OK)
     throw InputError(path_, fmt::format("cannot open or create the run store: {}",
                                         db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc)));
@@ -284,6 +329,7 @@ void RunStore::open_or_create() {
 
   // An empty database with another program's application_id is that program's, not a new store.
   if (count_tables() == 0 && read_application_id() == 0) {
+    if (access_ == Access::read) throw InputError(path_, "holds no run store (empty or absent)");
     // A new (absent or empty) file. WAL first, outside any transaction as SQLite requires.
     {
       Statement wal(db_, path_, "PRAGMA journal_mode=WAL");
@@ -345,6 +391,10 @@ void RunStore::open_or_create() {
                                           v, schema_version, core::build_id()));
     if (v < 1) throw not_a_store(fmt::format("its schema version {} is invalid", v));
   }
+  if (access_ == Access::read) return;  // a reader changes nothing: no journal switch, no migration
+  // A store that cannot be written is found now, not after its first run has been computed and lost.
+  if (sqlite3_exec(db_, "BEGIN IMMEDIATE; ROLLBACK;", nullptr, nullptr, nullptr) != SQLITE_OK)
+    throw InputError(path_, fmt::format("cannot be written: {}", sqlite3_errmsg(db_)));
   {
     Statement wal(db_, path_, "PRAGMA journal_mode=WAL");
     if (!wal.step() || wal.text(0) != (in_memory() ? "memory" : "wal"))

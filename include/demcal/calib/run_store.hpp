@@ -78,10 +78,18 @@ public:
   // 2 added runs.executed_by; a version-1 store gains the column (empty) when opened.
   static constexpr int schema_version = 2;
 
-  // Opens `path`, creating a new store if the file is absent or empty. InputError naming the path
-  // if it cannot be opened, is not an SQLite database, is an SQLite database that is not a demcal
-  // run store, or was written with a newer schema than this demcal reads.
-  explicit RunStore(std::string path);
+  // write: the one process that runs and stores runs. It holds an exclusive lock (flock on
+  // "<path>.lock", released when the store closes or the process dies, kill -9 included), so a
+  // second campaign on the same store is refused at once with who holds it, instead of both doing
+  // every run; and it proves the store writable when opened. read: a reader beside a running
+  // campaign (progress, counts): no lock, no writes to the database, the store must exist.
+  enum class Access { write, read };
+
+  // Opens `path`, creating a new store if the file is absent or empty (write). InputError naming the
+  // path if it cannot be opened or written, is locked by another process, is not an SQLite database,
+  // is an SQLite database that is not a demcal run store, or was written with a newer schema than
+  // this demcal reads.
+  explicit RunStore(std::string path, Access access = Access::write);
   ~RunStore();
   RunStore(const RunStore&) = delete;
   RunStore& operator=(const RunStore&) = delete;
@@ -110,6 +118,8 @@ public:
 private:
   void open_or_create();
   std::string path_;
+  Access access_ = Access::write;
+  int lock_fd_ = -1;  // the flock'd "<path>.lock" of a writing store
   sqlite3* db_ = nullptr;
   mutable std::mutex mutex_;
 };
