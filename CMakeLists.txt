@@ -30,6 +30,14 @@ find_package(MPI REQUIRED COMPONENTS C)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
+# -DDEMCAL_SANITIZE=address,undefined builds everything with those sanitizers (scripts/sanitize.sh
+# builds so in build-sanitize/ and runs the whole test suite).
+set(DEMCAL_SANITIZE "" CACHE STRING "comma-separated -fsanitize= list (e.g. address,undefined); empty: none")
+if(DEMCAL_SANITIZE)
+  add_compile_options(-fsanitize=${DEMCAL_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${DEMCAL_SANITIZE})
+endif()
+
 # Most sources include nlohmann/json, Eigen and fmt, whose parsing is ~5 s of every compile; each
 # target precompiles them once (CI builds from scratch on two cores).
 option(DEMCAL_PCH "precompile the common third-party headers" ON)
