@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -425,4 +426,23 @@ TEST_CASE("scene: motion schedules drive a wall and a fixed sphere piecewise (ap
     edit(b);
     CHECK(error_field(b) == field);
   }
+}
+
+TEST_CASE("scene: a run whose cost exceeds the limit is refused before the first step, with the estimate") {
+  json j = drop_scene();
+  // 1 t of 0.1 mm glass spheres: ~1e11 particles.
+  j["factories"] = json::array({{{"region_lo", {-0.05, -0.05, 0.05}}, {"region_hi", {0.05, 0.05, 0.1}}, {"radius_min", 1e-4},
+                                 {"radius_max", 2e-4}, {"material", "glass"}, {"mass_rate", 1.0}, {"target_mass", 1000.0}}});
+  const fs::path dir = fresh_dir("costly");
+  io::SceneRunOptions options;
+  options.output_directory = dir.string();
+  const auto start = std::chrono::steady_clock::now();
+  CHECK_THROWS_WITH_AS(io::run_scene(io::parse_scene(j), options), doctest::Contains("particle-steps, above the limit 1e+11"), core::InputError);
+  CHECK(std::chrono::steady_clock::now() - start < std::chrono::seconds(30));  // refused, not run
+  j["factories"][0]["target_mass"] = 1e-6;  // a few spheres: runs
+  options.max_particle_steps = 1e9;
+  CHECK_NOTHROW(io::run_scene(io::parse_scene(j), options));
+  options.max_particle_steps = 10;
+  CHECK_THROWS_AS(io::run_scene(io::parse_scene(j), options), core::InputError);
+  fs::remove_all(dir);
 }

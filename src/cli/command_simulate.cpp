@@ -31,16 +31,24 @@ std::string describe_files(const std::vector<std::string>& files) {
 void add_simulate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("simulate", "run a DEM scene file (schema demcal.scene/1; see data/scenes/README.md) "
                                              "and write its VTK and CSV outputs");
-  struct Args { std::string scene, out; bool quiet = false; };
+  struct Args {
+    std::string scene, out;
+    bool quiet = false;
+    double max_particle_steps = lab::default_max_particle_steps;
+  };
   auto a = std::make_shared<Args>();
   cmd->add_option("scene", a->scene, "scene JSON file")->required();
   cmd->add_option("--out,-o", a->out, "output directory (default: the scene's outputs.directory)");
   cmd->add_flag("--quiet,-q", a->quiet, "no progress lines on stderr (the summary is still printed)");
+  cmd->add_option("--max-particle-steps", a->max_particle_steps, "refuse a run whose estimated steps x particles exceed this")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1e18));
   cmd->callback([a] {
     const io::SceneConfig scene = io::read_scene(a->scene);
     io::SceneRunOptions options;
     options.output_directory = a->out;
     options.scene_file = a->scene;
+    options.max_particle_steps = a->max_particle_steps;
     if (!a->quiet)
       options.progress = [](const io::SceneProgress& p) {
         std::cerr << fmt::format("demcal: t = {:.4g} / {:.4g} s ({:.0f} %), step {} / {}, {} particles, {:.1f} s wall\n",

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <fstream>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <sstream>
 
@@ -32,6 +33,27 @@ void write_json(const fs::path& file, const json& j) {
 
 }  // namespace
 
+namespace {
+
+// The cost bound of a scene: its particles at the start plus what every factory can insert (its
+// target mass in spheres of radius_min), for every step of the duration.
+void require_affordable(const SceneConfig& config, const Scene& scene, double limit) {
+  double particles = static_cast<double>(scene.system.size());
+  for (std::size_t k = 0; k < config.factories.size(); ++k) {
+    const dem::FactoryConfig& f = config.factories[k].config;
+    const double r = f.radius_min * config.scaling.factor, rho = config.materials[f.material].density;
+    particles += f.target_mass / (rho * 4.0 / 3.0 * std::numbers::pi * r * r * r);
+  }
+  const double steps = std::ceil(config.duration / scene.system.time_step()), work = steps * particles;
+  if (work <= limit) return;
+  throw InputError("duration", fmt::format("the run would take {:.3g} steps of {:.3g} s with up to {:.4g} particles (factories included): "
+                                           "{:.3g} particle-steps, above the limit {:.3g} (about {:.2g} h on one core); shorten the "
+                                           "duration, insert fewer or larger particles, or raise --max-particle-steps",
+                                           steps, scene.system.time_step(), particles, work, limit, limit / 1.7e7 / 3600));
+}
+
+}  // namespace
+
 SceneRunSummary run_scene(const SceneConfig& config, const SceneRunOptions& options) {
   const auto wall_start = std::chrono::steady_clock::now();
   const auto wall_seconds = [&] {
@@ -40,6 +62,7 @@ SceneRunSummary run_scene(const SceneConfig& config, const SceneRunOptions& opti
   Scene scene = build_scene(config);
   dem::System& sys = scene.system;
   const double dt = sys.time_step();
+  require_affordable(config, scene, options.max_particle_steps);
   const long total_steps = static_cast<long>(std::ceil(config.duration / dt - 1e-9));
   const SceneOutputs& o = config.outputs;
 

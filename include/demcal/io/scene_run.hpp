@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "demcal/io/scene.hpp"
+#include "demcal/lab/virtual_test.hpp"
 
 namespace demcal::io {
 
@@ -24,6 +25,9 @@ struct SceneRunOptions {
   // Called at most every progress_interval wall seconds, and once at the end.
   std::function<void(const SceneProgress&)> progress;
   double progress_interval = 1.0;  // [s] wall time
+  // The run is refused before it starts when (duration / Δt) × (the particles it starts with plus
+  // the most its factories can insert, in their smallest spheres) exceeds this [particle-steps].
+  double max_particle_steps = lab::default_max_particle_steps;
 };
 
 struct SceneRunSummary {
