@@ -75,6 +75,15 @@ TEST_CASE("bad data: too few runs, mismatched sizes, non-finite values") {
   xn(3, 1) = std::nan("");
   CHECK_THROWS_WITH_AS(stats::fit(model, xn, Eigen::VectorXd::Ones(10)), doctest::Contains("row 4"), core::InputError);
   CHECK_THROWS_AS(stats::parse_model_order("cubic", "--model"), core::InputError);
+  // ±1e308 (finite) would make the sums of squares infinite and print a wrong fit: refused, named.
+  Eigen::VectorXd big = Eigen::VectorXd::Ones(10);
+  big(2) = -1e308;
+  CHECK_THROWS_WITH_AS(stats::fit(model, grid3x3(2), big), doctest::Contains("response -1e+308 is too large"), core::InputError);
+  Eigen::MatrixXd xl = grid3x3(2);
+  xl(5, 0) = 1e100;  // its square term A^2 = 1e200 squares to infinity
+  CHECK_THROWS_WITH_AS(stats::fit(model, xl, Eigen::VectorXd::Ones(10)), doctest::Contains("row 6"), core::InputError);
+  Eigen::VectorXd fine = Eigen::VectorXd::LinSpaced(10, 1e100, 2e100);  // large but safe: fitted
+  CHECK_NOTHROW(stats::fit(ResponseModel::of_order({"A", "B"}, ModelOrder::linear), grid3x3(2), fine));
 }
 
 TEST_CASE("ANOVA: lack of fit detects a missing quadratic term, PRESS equals leave-one-out") {

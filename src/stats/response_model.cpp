@@ -160,6 +160,17 @@ FittedModel fit(const ResponseModel& model, const Eigen::MatrixXd& x, const Eige
 
   FittedModel fm{model, x, y, {}, {}, {}, {}, {}, {}, 0, 0, 0, {}};
   const Eigen::MatrixXd X = model.model_matrix(x);
+  // A value whose square (times the run count) overflows makes every sum of squares infinite and the
+  // fit meaningless, silently: refused, naming it, so the user rescales (a unit of smaller numbers).
+  const auto overflows = [n](double v) { return !std::isfinite(v * v * static_cast<double>(n)); };
+  for (int r = 0; r < n; ++r) {
+    if (overflows(y[r]))
+      throw InputError(fmt::format("row {}", r + 1), fmt::format("response {:g} is too large for least squares (its square overflows); rescale it", y[r]));
+    for (int c = 0; c < p; ++c)
+      if (overflows(X(r, c)))
+        throw InputError(fmt::format("row {}", r + 1), fmt::format("term {} = {:g} is too large for least squares (its square overflows); "
+                                                                  "rescale the factor", model.term_name(c), X(r, c)));
+  }
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(X);
   fm.rank = static_cast<int>(qr.rank());
   const auto& perm = qr.colsPermutation().indices();
