@@ -40,6 +40,16 @@ void write_scalars(std::ofstream& out, const char* type, const char* name, std::
   out << "        </DataArray>\n";
 }
 
+// Torque on clump b about its centre of mass from its members' contact forces and torques [N·m]
+// (gravity and an external force act at the centre of mass and add none).
+Vec3 body_torque(const dem::System& s, std::size_t b) {
+  Vec3 t = Vec3::Zero();
+  const std::size_t first = s.body_first_member(b);
+  for (std::size_t i = first; i < first + s.body_member_count(b); ++i)
+    t += s.torque(i) + (s.position(i) - s.body_position(b)).cross(s.force(i));
+  return t;
+}
+
 const char* vtk_header = "<?xml version=\"1.0\"?>\n"
                          "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <PolyData>\n";
 const char* vtk_footer = "    </Piece>\n  </PolyData>\n</VTKFile>\n";
@@ -166,23 +176,33 @@ EnergyCsv::EnergyCsv(const std::string& path, std::vector<std::size_t> tracked, 
       throw InputError(fmt::format("tracked_clumps[{}]", k),
                        fmt::format("index {} must be < {} (clumps in the system)", tracked_bodies_[k], s.body_count()));
   out_ << "time,particles,kinetic,rotational,gravitational,elastic,contacts";
-  for (std::size_t i : tracked_) out_ << fmt::format(",p{0}_x,p{0}_y,p{0}_z,p{0}_vx,p{0}_vy,p{0}_vz", i);
+  for (std::size_t i : tracked_)
+    out_ << fmt::format(",p{0}_x,p{0}_y,p{0}_z,p{0}_vx,p{0}_vy,p{0}_vz,p{0}_wx,p{0}_wy,p{0}_wz,p{0}_fx,p{0}_fy,p{0}_fz", i);
   for (std::size_t b : tracked_bodies_)
-    out_ << fmt::format(",c{0}_x,c{0}_y,c{0}_z,c{0}_vx,c{0}_vy,c{0}_vz,c{0}_wx,c{0}_wy,c{0}_wz", b);
+    out_ << fmt::format(",c{0}_x,c{0}_y,c{0}_z,c{0}_vx,c{0}_vy,c{0}_vz,c{0}_wx,c{0}_wy,c{0}_wz,c{0}_fx,c{0}_fy,c{0}_fz"
+                        ",c{0}_tx,c{0}_ty,c{0}_tz",
+                        b);
   out_ << "\n";
 }
 
 void EnergyCsv::write_row(const dem::System& s) {
   out_ << fmt::format("{:.9g},{},{:.9g},{:.9g},{:.9g},{:.9g},{}", s.time(), s.size(), s.kinetic_energy(),
                       s.rotational_energy(), s.gravitational_energy(), s.elastic_energy(), s.contact_count());
+  const auto vec = [&](const Vec3& a) { out_ << fmt::format(",{:.9g},{:.9g},{:.9g}", a.x(), a.y(), a.z()); };
   for (std::size_t i : tracked_) {
-    const Vec3 &x = s.position(i), &v = s.velocity(i);
-    out_ << fmt::format(",{:.12g},{:.12g},{:.12g},{:.9g},{:.9g},{:.9g}", x.x(), x.y(), x.z(), v.x(), v.y(), v.z());
+    const Vec3& x = s.position(i);
+    out_ << fmt::format(",{:.12g},{:.12g},{:.12g}", x.x(), x.y(), x.z());
+    vec(s.velocity(i));
+    vec(s.angular_velocity(i));
+    vec(s.force(i) + s.mass(i) * s.gravity() + s.external_force(i));
   }
   for (std::size_t b : tracked_bodies_) {
-    const Vec3 &x = s.body_position(b), &v = s.body_velocity(b), w = s.body_angular_velocity(b);
-    out_ << fmt::format(",{:.12g},{:.12g},{:.12g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}", x.x(), x.y(), x.z(),
-                        v.x(), v.y(), v.z(), w.x(), w.y(), w.z());
+    const Vec3& x = s.body_position(b);
+    out_ << fmt::format(",{:.12g},{:.12g},{:.12g}", x.x(), x.y(), x.z());
+    vec(s.body_velocity(b));
+    vec(s.body_angular_velocity(b));
+    vec(s.body_force(b) + s.body_mass(b) * s.gravity() + s.body_external_force(b));
+    vec(body_torque(s, b));
   }
   out_ << "\n";
   out_.flush();

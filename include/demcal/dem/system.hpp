@@ -151,6 +151,7 @@ public:
   void set_time_step_fraction(double fraction) { set_time_step(fraction * rayleigh_time()); }
   double time_step() const { return dt_; }
   void set_gravity(const Vec3& g) { options_.gravity = g; }
+  const Vec3& gravity() const { return options_.gravity; }  // [m/s²]
   void set_threads(int n) { options_.threads = n; }
   // The coarse-graining factor the particles were built with, recorded for every result.
   void set_scaling(const ParticleScaling& s);

@@ -46,9 +46,12 @@ private:
 };
 
 // energy.csv: time [s], particles, kinetic, rotational, gravitational, elastic [J], contacts, then
-// for each tracked particle i: p<i>_x, p<i>_y, p<i>_z [m], p<i>_vx, p<i>_vy, p<i>_vz [m/s], then for
-// each tracked body (clump) b: c<b>_x, c<b>_y, c<b>_z (centre of mass) [m], c<b>_vx, c<b>_vy, c<b>_vz
-// [m/s], c<b>_wx, c<b>_wy, c<b>_wz [rad/s].
+// for each tracked particle i: p<i>_x, p<i>_y, p<i>_z [m], p<i>_vx, p<i>_vy, p<i>_vz [m/s],
+// p<i>_wx, p<i>_wy, p<i>_wz [rad/s], p<i>_fx, p<i>_fy, p<i>_fz [N], then for each tracked body
+// (clump) b: c<b>_x, c<b>_y, c<b>_z (centre of mass) [m], c<b>_vx, c<b>_vy, c<b>_vz [m/s], c<b>_wx,
+// c<b>_wy, c<b>_wz [rad/s], c<b>_fx, c<b>_fy, c<b>_fz [N], c<b>_tx, c<b>_ty, c<b>_tz [N·m].
+// The forces are totals: contacts + gravity m·g + the external force (set_external_force), so a
+// free fall shows m·g and a body at rest 0; the clump torque is about its centre of mass.
 class EnergyCsv {
 public:
   // Throws core::InputError naming the path if it cannot be created, or a tracked particle or body
