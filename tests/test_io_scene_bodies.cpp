@@ -23,6 +23,7 @@
 #include "demcal/io/scene.hpp"
 #include "demcal/io/scene_run.hpp"
 #include "support.hpp"
+#include "vtk_reader.hpp"
 
 using nlohmann::json;
 using namespace demcal;
@@ -77,15 +78,11 @@ using test_support::slurp;
 // Scene-body tests keep their own directory prefix so both suites can run at once.
 fs::path fresh_dir(const std::string& name) { return test_support::fresh_dir("bodies_" + name); }
 
-// The first point of a .vtp's <Points> array.
+// The first point of a .vtp's <Points> array (ASCII or binary).
 Eigen::Vector3d first_point(const std::string& vtp) {
-  const auto points = vtp.find("<Points>");
-  REQUIRE(points != std::string::npos);
-  const auto line = vtp.find('\n', vtp.find("<DataArray", points));
-  std::istringstream in(vtp.substr(line + 1, 200));
-  Eigen::Vector3d p;
-  in >> p.x() >> p.y() >> p.z();
-  return p;
+  const auto& points = test_support::vtk_array(test_support::read_vtk_arrays(vtp), "position");
+  REQUIRE(points.bits.size() >= 3);
+  return {points.number(0), points.number(1), points.number(2)};
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
 // The scene runner's detailed outputs: tracked particles' and clumps' spin and total force in
-// energy.csv.
+// energy.csv, and binary (appended raw) VTK against ASCII.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -9,15 +9,24 @@
 #include <string>
 
 #include "demcal/core/csv.hpp"
+#include "demcal/core/error.hpp"
 #include "demcal/io/scene.hpp"
 #include "demcal/io/scene_run.hpp"
+#include "demcal/io/vtk_output.hpp"
 #include "support.hpp"
+#include "vtk_reader.hpp"
 
 using nlohmann::json;
 using namespace demcal;
 namespace fs = std::filesystem;
 
 namespace {
+
+using test_support::read_vtk_arrays;
+using test_support::slurp;
+using test_support::vtk_array;
+
+const std::string scenes_dir = std::string(DEMCAL_SOURCE_DIR) + "/data/scenes";
 
 fs::path fresh_dir(const std::string& name) { return test_support::fresh_dir("outputs_" + name); }
 
@@ -87,6 +96,108 @@ TEST_CASE("scene outputs: energy.csv gives tracked particles' and clumps' spin a
   CHECK(std::abs(table.number(last, "c1_ty")) < 1e-4 * m_clump * g * 0.01);
   // Row 0, before sphere 1 touches the floor: its total force is its weight.
   CHECK(table.number(0, "p1_fz") == doctest::Approx(-m_sphere * g));
+  fs::remove_all(dir);
+}
+
+namespace {
+
+// Whether two files hold the same arrays, value for value and bit for bit.
+void check_same_arrays(const std::string& ascii_file, const std::string& binary_file) {
+  const auto ascii = read_vtk_arrays(slurp(ascii_file)), binary = read_vtk_arrays(slurp(binary_file));
+  REQUIRE(ascii.size() == binary.size());
+  for (std::size_t k = 0; k < ascii.size(); ++k) {
+    CAPTURE(ascii[k].name);
+    CHECK(ascii[k].name == binary[k].name);
+    CHECK(ascii[k].type == binary[k].type);
+    CHECK(ascii[k].components == binary[k].components);
+    CHECK(ascii[k].bits.size() > 0);
+    CHECK(ascii[k].bits == binary[k].bits);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("scene outputs: binary VTK (appended raw) holds the same values as ASCII, bit for bit") {
+  // Spheres dropped into the tray mesh over a floor wall, run until they touch, so that forces,
+  // velocities and spins are non-trivial numbers.
+  json j = tracking_scene();
+  j["particles"].push_back({{"position", {0.003, 0.002, 0.0062}}, {"radius", 0.001}, {"material", "glass"},
+                            {"velocity", {0.1, -0.2, -0.3}}, {"angular_velocity", {1, 2, 3}}});
+  j["meshes"] = json::array({{{"stl", "tray.stl"}, {"scale", 0.001}, {"material", "steel"},
+                              {"translate", {0, 0, 0.005}}, {"velocity", {0, 0, 0.01}}, {"angular_velocity", {0, 0, 0.5}}}});
+  io::Scene scene = io::build_scene(io::parse_scene(j, scenes_dir));
+  dem::System& sys = scene.system;
+  sys.run(15000);  // 0.16 s: everything has landed
+  REQUIRE(sys.contact_count() >= 3);
+  REQUIRE(sys.mesh_force(0).norm() > 0.0);
+  const fs::path dir = fresh_dir("vtk_formats");
+  fs::create_directories(dir);
+  const auto file = [&](const char* name) { return (dir / name).string(); };
+  io::write_particles_vtp(file("p_ascii.vtp"), sys, io::VtkFormat::ascii);
+  io::write_particles_vtp(file("p_binary.vtp"), sys, io::VtkFormat::binary);
+  io::write_walls_vtp(file("w_ascii.vtp"), sys, 0.1, io::VtkFormat::ascii);
+  io::write_walls_vtp(file("w_binary.vtp"), sys, 0.1, io::VtkFormat::binary);
+  io::write_meshes_vtp(file("m_ascii.vtp"), sys, io::VtkFormat::ascii);
+  io::write_meshes_vtp(file("m_binary.vtp"), sys, io::VtkFormat::binary);
+  for (const char* kind : {"p", "w", "m"}) {
+    CAPTURE(kind);
+    const std::string ascii = file((std::string(kind) + "_ascii.vtp").c_str());
+    const std::string binary = file((std::string(kind) + "_binary.vtp").c_str());
+    CHECK(slurp(ascii).find("format=\"ascii\"") != std::string::npos);
+    const std::string b = slurp(binary);
+    CHECK(b.find("format=\"ascii\"") == std::string::npos);
+    CHECK(b.find("header_type=\"UInt64\"") != std::string::npos);
+    CHECK(b.find("<AppendedData encoding=\"raw\">") != std::string::npos);
+    check_same_arrays(ascii, binary);
+  }
+  // And the binary values are the System's own.
+  const auto arrays = read_vtk_arrays(slurp(file("p_binary.vtp")));
+  const auto& position = vtk_array(arrays, "position");
+  const auto& force = vtk_array(arrays, "force");
+  const auto& id = vtk_array(arrays, "id");
+  REQUIRE(position.bits.size() == 3 * sys.size());
+  for (std::size_t i = 0; i < sys.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      CHECK(position.number(3 * i + c) == sys.position(i)[c]);
+      CHECK(force.number(3 * i + c) == sys.force(i)[c]);
+      CHECK(id.number(i) == static_cast<double>(i));
+    }
+  CHECK(vtk_array(read_vtk_arrays(slurp(file("m_binary.vtp"))), "mesh_force").number(2) == sys.mesh_force(0).z());
+  fs::remove_all(dir);
+}
+
+TEST_CASE("scene outputs: outputs.vtk_format is binary by default, ascii on request, and checked") {
+  json j = tracking_scene();
+  j["duration"] = 0.01;
+  j["outputs"] = {{"interval", 0.01}, {"vtk", true}, {"wall_quad_size", 0.1}};
+  CHECK(io::parse_scene(j).outputs.vtk_format == io::VtkFormat::binary);
+  const fs::path dir = fresh_dir("vtk_format");
+  io::SceneRunOptions options;
+  options.output_directory = (dir / "binary").string();
+  io::run_scene(io::parse_scene(j), options);
+  CHECK(slurp(dir / "binary" / "particles_000001.vtp").find("format=\"appended\"") != std::string::npos);
+  CHECK(slurp(dir / "binary" / "walls_000001.vtp").find("format=\"appended\"") != std::string::npos);
+  j["outputs"]["vtk_format"] = "ascii";
+  const io::SceneConfig ascii = io::parse_scene(j);
+  CHECK(ascii.outputs.vtk_format == io::VtkFormat::ascii);
+  // The canonical scene keeps the format.
+  CHECK(io::to_json(ascii)["outputs"]["vtk_format"] == "ascii");
+  CHECK(io::to_json(io::parse_scene(io::to_json(ascii))) == io::to_json(ascii));
+  options.output_directory = (dir / "ascii").string();
+  io::run_scene(ascii, options);
+  CHECK(slurp(dir / "ascii" / "particles_000001.vtp").find("format=\"appended\"") == std::string::npos);
+  check_same_arrays((dir / "ascii" / "particles_000001.vtp").string(), (dir / "binary" / "particles_000001.vtp").string());
+  for (const json& bad : {json("hex"), json(1), json(true)}) {
+    j["outputs"]["vtk_format"] = bad;
+    CAPTURE(bad);
+    std::string field;
+    try {
+      io::parse_scene(j);
+    } catch (const core::InputError& e) {
+      field = e.field();
+    }
+    CHECK(field == "outputs.vtk_format");
+  }
   fs::remove_all(dir);
 }
 

@@ -117,6 +117,7 @@ json to_json(const SceneConfig& s) {
                   {"scale_modulus", s.scaling.scale_modulus}};
   json o{{"directory", s.outputs.directory},
          {"vtk", s.outputs.vtk},
+         {"vtk_format", s.outputs.vtk_format == VtkFormat::ascii ? "ascii" : "binary"},
          {"energy_csv", s.outputs.energy_csv},
          {"contacts_csv", s.outputs.contacts_csv},
          {"tracked_particles", s.outputs.tracked_particles},

@@ -295,11 +295,16 @@ void read_outputs(const json& j, SceneConfig& s) {
   if (!j.contains("outputs")) return;
   const json& e = j.at("outputs");
   const std::string f = "outputs";
-  require_object(e, f, {"directory", "interval", "vtk", "energy_csv", "contacts_csv", "tracked_particles",
+  require_object(e, f, {"directory", "interval", "vtk", "vtk_format", "energy_csv", "contacts_csv",
+                        "tracked_particles",
                         "tracked_clumps", "wall_quad_size"});
   s.outputs.directory = optional_text(e, "directory", f, s.outputs.directory);
   s.outputs.interval = optional_number(e, "interval", f);
   s.outputs.vtk = boolean(e, "vtk", f, false);
+  const std::string format = optional_text(e, "vtk_format", f, "binary");
+  if (format != "ascii" && format != "binary")
+    throw InputError("outputs.vtk_format", fmt::format("must be \"ascii\" or \"binary\", not \"{}\"", format));
+  s.outputs.vtk_format = format == "ascii" ? VtkFormat::ascii : VtkFormat::binary;
   s.outputs.energy_csv = boolean(e, "energy_csv", f, false);
   s.outputs.contacts_csv = boolean(e, "contacts_csv", f, false);
   s.outputs.tracked_particles = index_list(e, "tracked_particles");

@@ -127,19 +127,19 @@ SceneRunSummary run_scene(const SceneConfig& config, const SceneRunOptions& opti
   const auto write_outputs = [&] {
     if (particles_pvd) {
       const std::string name = fmt::format("particles_{:06d}.vtp", summary.snapshots);
-      write_particles_vtp((dir / name).string(), sys);
+      write_particles_vtp((dir / name).string(), sys, o.vtk_format);
       particles_pvd->add(sys.time(), name);
       summary.files.push_back(name);
     }
     if (walls_pvd) {
       const std::string name = fmt::format("walls_{:06d}.vtp", summary.snapshots);
-      write_walls_vtp((dir / name).string(), sys, *o.wall_quad_size);
+      write_walls_vtp((dir / name).string(), sys, *o.wall_quad_size, o.vtk_format);
       walls_pvd->add(sys.time(), name);
       summary.files.push_back(name);
     }
     if (meshes_pvd) {
       const std::string name = fmt::format("meshes_{:06d}.vtp", summary.snapshots);
-      write_meshes_vtp((dir / name).string(), sys);
+      write_meshes_vtp((dir / name).string(), sys, o.vtk_format);
       meshes_pvd->add(sys.time(), name);
       summary.files.push_back(name);
     }

@@ -1,9 +1,11 @@
+// ParaView snapshots (particles, walls, meshes as .vtp; .pvd collections) and the energy / contacts CSV series.
 #include "demcal/io/vtk_output.hpp"
 
 #include <cmath>
 #include <fmt/format.h>
 
 #include "demcal/core/error.hpp"
+#include "vtk_arrays.hpp"
 
 namespace demcal::io {
 
@@ -13,7 +15,7 @@ using dem::Vec3;
 namespace {
 
 std::ofstream open_for_writing(const std::string& path) {
-  std::ofstream out(path);
+  std::ofstream out(path, std::ios::binary);  // binary VTK files hold raw bytes after their XML
   if (!out) throw InputError(path, "cannot create the output file");
   return out;
 }
@@ -21,23 +23,6 @@ std::ofstream open_for_writing(const std::string& path) {
 void finish(std::ofstream& out, const std::string& path) {
   out.flush();
   if (!out) throw InputError(path, "writing the output file failed");
-}
-
-// 17 significant digits keep the doubles exact on a round trip.
-void write_vectors(std::ofstream& out, const char* name, std::size_t n, auto&& value_of) {
-  out << fmt::format("        <DataArray type=\"Float64\" Name=\"{}\" NumberOfComponents=\"3\" format=\"ascii\">\n", name);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 v = value_of(i);
-    out << fmt::format("          {:.17g} {:.17g} {:.17g}\n", v.x(), v.y(), v.z());
-  }
-  out << "        </DataArray>\n";
-}
-
-template <class Value>
-void write_scalars(std::ofstream& out, const char* type, const char* name, std::size_t n, Value&& value_of) {
-  out << fmt::format("        <DataArray type=\"{}\" Name=\"{}\" format=\"ascii\">\n", type, name);
-  for (std::size_t i = 0; i < n; ++i) out << "          " << fmt::format("{}", value_of(i)) << "\n";
-  out << "        </DataArray>\n";
 }
 
 // Torque on clump b about its centre of mass from its members' contact forces and torques [N·m]
@@ -50,37 +35,36 @@ Vec3 body_torque(const dem::System& s, std::size_t b) {
   return t;
 }
 
-const char* vtk_header = "<?xml version=\"1.0\"?>\n"
-                         "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <PolyData>\n";
-const char* vtk_footer = "    </Piece>\n  </PolyData>\n</VTKFile>\n";
+constexpr const char* piece_format = "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" "
+                           "NumberOfPolys=\"{}\">\n";
 
 }  // namespace
 
-void write_particles_vtp(const std::string& path, const dem::System& s) {
+void write_particles_vtp(const std::string& path, const dem::System& s, VtkFormat format) {
   std::ofstream out = open_for_writing(path);
+  detail::VtkArrays a(out, format);
   const std::size_t n = s.size();
-  out << vtk_header
-      << fmt::format("    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" "
-                     "NumberOfPolys=\"0\">\n",
-                     n, n);
+  a.open_polydata();
+  out << fmt::format(piece_format, n, n, 0);
   out << "      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n";
-  write_scalars(out, "Float64", "radius", n, [&](std::size_t i) { return fmt::format("{:.17g}", s.radius(i)); });
-  write_vectors(out, "velocity", n, [&](std::size_t i) { return s.velocity(i); });
-  write_vectors(out, "angular_velocity", n, [&](std::size_t i) { return s.angular_velocity(i); });
-  write_vectors(out, "force", n, [&](std::size_t i) { return s.force(i); });
-  write_scalars(out, "Int32", "material", n, [&](std::size_t i) { return s.material(i); });
-  write_scalars(out, "Int64", "id", n, [&](std::size_t i) { return i; });
-  write_scalars(out, "Int64", "body", n, [&](std::size_t i) { return s.body_of(i); });
+  a.scalars<double>("radius", n, [&](std::size_t i) { return s.radius(i); });
+  a.vectors("velocity", n, [&](std::size_t i) { return s.velocity(i); });
+  a.vectors("angular_velocity", n, [&](std::size_t i) { return s.angular_velocity(i); });
+  a.vectors("force", n, [&](std::size_t i) { return s.force(i); });
+  a.scalars<std::int32_t>("material", n, [&](std::size_t i) { return s.material(i); });
+  a.scalars<std::int64_t>("id", n, [&](std::size_t i) { return i; });
+  a.scalars<std::int64_t>("body", n, [&](std::size_t i) { return s.body_of(i); });
   out << "      </PointData>\n      <Points>\n";
-  write_vectors(out, "position", n, [&](std::size_t i) { return s.position(i); });
+  a.vectors("position", n, [&](std::size_t i) { return s.position(i); });
   out << "      </Points>\n      <Verts>\n";
-  write_scalars(out, "Int64", "connectivity", n, [](std::size_t i) { return i; });
-  write_scalars(out, "Int64", "offsets", n, [](std::size_t i) { return i + 1; });
-  out << "      </Verts>\n" << vtk_footer;
+  a.scalars<std::int64_t>("connectivity", n, [](std::size_t i) { return i; });
+  a.scalars<std::int64_t>("offsets", n, [](std::size_t i) { return i + 1; });
+  out << "      </Verts>\n";
+  a.close_polydata();
   finish(out, path);
 }
 
-void write_walls_vtp(const std::string& path, const dem::System& s, double size) {
+void write_walls_vtp(const std::string& path, const dem::System& s, double size, VtkFormat format) {
   if (!std::isfinite(size) || size <= 0.0) throw InputError("wall_quad_size", fmt::format("value {} must be > 0", size));
   std::ofstream out = open_for_writing(path);
   const std::size_t nw = s.wall_count();
@@ -94,23 +78,23 @@ void write_walls_vtp(const std::string& path, const dem::System& s, double size)
     const double half = w.radius > 0.0 ? w.radius : 0.5 * size;
     for (const auto& [a, b] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) corners.push_back(w.point + half * (a * u + b * v));
   }
-  out << vtk_header
-      << fmt::format("    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" "
-                     "NumberOfPolys=\"{}\">\n",
-                     corners.size(), nw);
+  detail::VtkArrays a(out, format);
+  a.open_polydata();
+  out << fmt::format(piece_format, corners.size(), 0, nw);
   out << "      <CellData Scalars=\"wall\" Vectors=\"force\">\n";
-  write_scalars(out, "Int32", "wall", nw, [](std::size_t k) { return k; });
-  write_vectors(out, "force", nw, [&](std::size_t k) { return s.wall_force(k); });
+  a.scalars<std::int32_t>("wall", nw, [](std::size_t k) { return k; });
+  a.vectors("force", nw, [&](std::size_t k) { return s.wall_force(k); });
   out << "      </CellData>\n      <Points>\n";
-  write_vectors(out, "position", corners.size(), [&](std::size_t i) { return corners[i]; });
+  a.vectors("position", corners.size(), [&](std::size_t i) { return corners[i]; });
   out << "      </Points>\n      <Polys>\n";
-  write_scalars(out, "Int64", "connectivity", corners.size(), [](std::size_t i) { return i; });
-  write_scalars(out, "Int64", "offsets", nw, [](std::size_t k) { return 4 * (k + 1); });
-  out << "      </Polys>\n" << vtk_footer;
+  a.scalars<std::int64_t>("connectivity", corners.size(), [](std::size_t i) { return i; });
+  a.scalars<std::int64_t>("offsets", nw, [](std::size_t k) { return 4 * (k + 1); });
+  out << "      </Polys>\n";
+  a.close_polydata();
   finish(out, path);
 }
 
-void write_meshes_vtp(const std::string& path, const dem::System& s) {
+void write_meshes_vtp(const std::string& path, const dem::System& s, VtkFormat format) {
   std::ofstream out = open_for_writing(path);
   std::vector<Vec3> points, point_velocity;
   std::vector<std::size_t> connectivity, cell_mesh;
@@ -129,21 +113,21 @@ void write_meshes_vtp(const std::string& path, const dem::System& s) {
   std::vector<Vec3> mesh_force;
   for (std::size_t k = 0; k < s.mesh_count(); ++k) mesh_force.push_back(s.mesh_force(k));
   const std::size_t np = points.size(), nc = cell_mesh.size();
-  out << vtk_header
-      << fmt::format("    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" "
-                     "NumberOfPolys=\"{}\">\n",
-                     np, nc);
+  detail::VtkArrays a(out, format);
+  a.open_polydata();
+  out << fmt::format(piece_format, np, 0, nc);
   out << "      <PointData Vectors=\"velocity\">\n";
-  write_vectors(out, "velocity", np, [&](std::size_t i) { return point_velocity[i]; });
+  a.vectors("velocity", np, [&](std::size_t i) { return point_velocity[i]; });
   out << "      </PointData>\n      <CellData Scalars=\"mesh\" Vectors=\"mesh_force\">\n";
-  write_scalars(out, "Int32", "mesh", nc, [&](std::size_t c) { return cell_mesh[c]; });
-  write_vectors(out, "mesh_force", nc, [&](std::size_t c) { return mesh_force[cell_mesh[c]]; });
+  a.scalars<std::int32_t>("mesh", nc, [&](std::size_t c) { return cell_mesh[c]; });
+  a.vectors("mesh_force", nc, [&](std::size_t c) { return mesh_force[cell_mesh[c]]; });
   out << "      </CellData>\n      <Points>\n";
-  write_vectors(out, "position", np, [&](std::size_t i) { return points[i]; });
+  a.vectors("position", np, [&](std::size_t i) { return points[i]; });
   out << "      </Points>\n      <Polys>\n";
-  write_scalars(out, "Int64", "connectivity", connectivity.size(), [&](std::size_t i) { return connectivity[i]; });
-  write_scalars(out, "Int64", "offsets", nc, [](std::size_t c) { return 3 * (c + 1); });
-  out << "      </Polys>\n" << vtk_footer;
+  a.scalars<std::int64_t>("connectivity", connectivity.size(), [&](std::size_t i) { return connectivity[i]; });
+  a.scalars<std::int64_t>("offsets", nc, [](std::size_t c) { return 3 * (c + 1); });
+  out << "      </Polys>\n";
+  a.close_polydata();
   finish(out, path);
 }
 

@@ -20,6 +20,7 @@
 #include "demcal/dem/material.hpp"
 #include "demcal/dem/scaling.hpp"
 #include "demcal/dem/system.hpp"
+#include "demcal/io/vtk_output.hpp"
 
 namespace demcal::io {
 
@@ -84,6 +85,7 @@ struct SceneOutputs {
   std::string directory = "simulate-out";
   std::optional<double> interval;  // [s] between snapshots / CSV rows; required by any output
   bool vtk = false;                // particles_NNNNNN.vtp + particles.pvd
+  VtkFormat vtk_format = VtkFormat::binary;  // "ascii" or "binary" (appended raw data)
   bool energy_csv = false;         // energy.csv: energies, contacts, tracked particles
   bool contacts_csv = false;       // contacts.csv: contact count and force on every wall
   std::vector<std::size_t> tracked_particles;  // indices of explicit particles, in energy.csv

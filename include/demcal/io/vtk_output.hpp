@@ -16,19 +16,25 @@
 
 namespace demcal::io {
 
-// ASCII XML PolyData of every particle of `system` (one vertex per particle).
-void write_particles_vtp(const std::string& path, const dem::System& system);
+// How the DataArrays are stored: ascii (text, 17 significant digits: exact on reading back) or
+// binary (raw little-endian values in an <AppendedData encoding="raw"> section, header_type UInt64,
+// bit-exact and several times faster to write and read).
+enum class VtkFormat { ascii, binary };
 
-// ASCII XML PolyData of the system's plane walls, each drawn as a square of side `size` [m] centred
+// XML PolyData of every particle of `system` (one vertex per particle).
+void write_particles_vtp(const std::string& path, const dem::System& system, VtkFormat format = VtkFormat::binary);
+
+// XML PolyData of the system's plane walls, each drawn as a square of side `size` [m] centred
 // on the wall's point (a disc wall as the square around its disc), with cell data wall (index) and
 // force [N] (exerted by the particles on the wall).
-void write_walls_vtp(const std::string& path, const dem::System& system, double size);
+void write_walls_vtp(const std::string& path, const dem::System& system, double size,
+                     VtkFormat format = VtkFormat::binary);
 
-// ASCII XML PolyData of the system's triangle meshes at their current position: every mesh's
+// XML PolyData of the system's triangle meshes at their current position: every mesh's
 // vertices and triangles, with point data velocity [m/s] (of the rigid motion at the vertex) and
 // cell data mesh (index) and mesh_force [N] (the total force of the particles on that mesh,
 // repeated on each of its triangles).
-void write_meshes_vtp(const std::string& path, const dem::System& system);
+void write_meshes_vtp(const std::string& path, const dem::System& system, VtkFormat format = VtkFormat::binary);
 
 // A ParaView .pvd collection: one DataSet entry per snapshot with its simulated time. The file is
 // rewritten on every add(), so a run stopped part way still leaves a readable collection.
