@@ -1,12 +1,14 @@
 // The scene runner's detailed outputs: tracked particles' and clumps' spin and total force in
-// energy.csv, and binary (appended raw) VTK against ASCII.
+// energy.csv, binary (appended raw) VTK against ASCII, and the per-contact contact_pairs.csv.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include "demcal/core/csv.hpp"
 #include "demcal/core/error.hpp"
@@ -201,3 +203,130 @@ TEST_CASE("scene outputs: outputs.vtk_format is binary by default, ascii on requ
   fs::remove_all(dir);
 }
 
+namespace {
+
+// Hertz's static overlap under a load F: F = 4/3·E*·√R*·δ^(3/2) [m].
+double hertz_static_overlap(double load, double e_star, double r_eff) {
+  return std::pow(3.0 * load / (4.0 * e_star * std::sqrt(r_eff)), 2.0 / 3.0);
+}
+
+// The tray scene of the VTK test after 15000 steps (0.16 s, everything landed): contacts between particles, with the floor wall
+// and with the moving tray mesh; `jkr` makes the glass pairs cohesive (the general law's kernel).
+io::Scene settled_tray_scene(bool jkr) {
+  json j = tracking_scene();
+  j["particles"].push_back({{"position", {0.003, 0.002, 0.0062}}, {"radius", 0.001}, {"material", "glass"},
+                            {"velocity", {0.1, -0.2, -0.3}}, {"angular_velocity", {1, 2, 3}}});
+  j["particles"].push_back({{"position", {0.003, 0.002, 0.0083}}, {"radius", 0.001}, {"material", "glass"},
+                            {"velocity", {0, 0, -0.3}}});
+  j["particles"].push_back({{"position", {0.05, 0, 0.0153}}, {"radius", 0.005}, {"material", "glass"}});
+  j["meshes"] = json::array({{{"stl", "tray.stl"}, {"scale", 0.001}, {"material", "steel"},
+                              {"translate", {0, 0, 0.005}}, {"velocity", {0, 0, 0.01}}}});
+  if (jkr)
+    for (auto& i : j["interactions"]) {
+      i["normal"] = "jkr";
+      i["surface_energy"] = 0.05;
+    }
+  io::Scene scene = io::build_scene(io::parse_scene(j, scenes_dir));
+  scene.system.run(15000);
+  return scene;
+}
+
+}  // namespace
+
+TEST_CASE("scene outputs: for_each_contact lists every contact with the force the last step applied") {
+  for (const bool jkr : {false, true}) {
+    CAPTURE(jkr);
+    io::Scene scene = settled_tray_scene(jkr);
+    const dem::System& sys = scene.system;
+    std::vector<dem::Vec3> sum(sys.size(), dem::Vec3::Zero());
+    std::size_t listed = 0, walls = 0, meshes = 0, pairs = 0;
+    double largest = 0.0;
+    sys.for_each_contact([&](const dem::ContactRecord& c) {
+      ++listed;
+      const dem::Vec3 f = c.normal_force + c.tangential_force;
+      sum[c.i] += f;
+      if (c.with == dem::ContactRecord::With::particle) {
+        sum[c.other] -= f;
+        ++pairs;
+      }
+      walls += c.with == dem::ContactRecord::With::wall;
+      meshes += c.with == dem::ContactRecord::With::mesh;
+      largest = std::max(largest, f.norm());
+      CHECK(c.normal.norm() == doctest::Approx(1.0));
+      CHECK(std::abs(c.tangential_force.dot(c.normal)) <= 1e-12 * f.norm());
+      CHECK(c.normal_force.cross(c.normal).norm() <= 1e-12 * f.norm());
+      CHECK(c.contact_radius > 0.0);
+      if (!jkr) CHECK(c.contact_radius == doctest::Approx(std::sqrt(c.overlap * sys.radius(c.i) *
+                                                                    (c.with == dem::ContactRecord::With::particle
+                                                                         ? sys.radius(c.other) / (sys.radius(c.i) + sys.radius(c.other))
+                                                                         : 1.0))));
+    });
+    CHECK(listed == sys.contact_count());
+    CHECK(pairs >= 1);   // the stack (and the small spheres, if they still touch)
+    CHECK(walls >= 3);   // the stack's bottom sphere and the resting clump's two members
+    CHECK(meshes >= 1);  // the small sphere on the tray
+    // Every particle's contact force is the sum of its listed contacts' (the clump members', free
+    // spheres' and fixed ones' alike).
+    for (std::size_t i = 0; i < sys.size(); ++i) {
+      CAPTURE(i);
+      CHECK((sum[i] - sys.force(i)).norm() <= 1e-12 * largest);
+    }
+    // Listing changes nothing: a twin system stepped on stays bit-identical.
+    io::Scene twin = settled_tray_scene(jkr);
+    scene.system.run(200);
+    twin.system.run(200);
+    for (std::size_t i = 0; i < sys.size(); ++i) CHECK(twin.system.position(i) == scene.system.position(i));
+  }
+}
+
+TEST_CASE("scene outputs: contact_pairs.csv gives a resting stack's Hertz overlaps, forces and contact radii") {
+  json j = tracking_scene();
+  j["particles"].push_back({{"position", {0.05, 0, 0.0153}}, {"radius", 0.005}, {"material", "glass"}});  // on sphere 1
+  j["outputs"] = {{"interval", 0.05}, {"contact_pairs_csv", true}};
+  const io::SceneConfig config = io::parse_scene(j);
+  CHECK(io::to_json(config)["outputs"]["contact_pairs_csv"] == true);
+  CHECK(io::to_json(io::parse_scene(io::to_json(config))) == io::to_json(config));
+  const io::Scene built = io::build_scene(config);
+  const double g = 9.81, m = built.system.mass(1), r = 0.005;
+  const double e_glass_steel = built.system.interactions().pair(0, 1).e_star;
+  const double e_glass = built.system.interactions().pair(0, 0).e_star;
+  const fs::path dir = fresh_dir("contact_pairs");
+  io::SceneRunOptions options;
+  options.output_directory = dir.string();
+  io::run_scene(config, options);
+  const auto table = core::CsvTable::read((dir / "contact_pairs.csv").string());
+  const double t_end = table.number(table.rows() - 1, "time");
+  CHECK(t_end == doctest::Approx(0.15).epsilon(1e-3));
+  int found = 0;
+  double clump_load = 0.0;
+  for (std::size_t row = 0; row < table.rows(); ++row) {
+    if (table.number(row, "time") != t_end) continue;
+    const std::string particle = table.cell(row, "particle"), other = table.cell(row, "other");
+    CAPTURE(particle);
+    CAPTURE(other);
+    const double fn = table.number(row, "fn_z"), overlap = table.number(row, "overlap");
+    const double a = table.number(row, "contact_radius");
+    CHECK(std::abs(table.number(row, "ft_x")) < 1e-6 * m * g);
+    if (particle == "1" && other == "wall:0") {  // the floor carries both spheres
+      const double delta = hertz_static_overlap(2 * m * g, e_glass_steel, r);
+      CHECK(fn == doctest::Approx(2 * m * g).epsilon(1e-4));
+      CHECK(overlap == doctest::Approx(delta).epsilon(1e-4));
+      CHECK(a == doctest::Approx(std::sqrt(r * delta)).epsilon(1e-4));
+      ++found;
+    } else if (particle == "1" && other == "2") {  // sphere 1 carries sphere 2 (explicit particles come first)
+      const double delta = hertz_static_overlap(m * g, e_glass, r / 2);
+      CHECK(fn == doctest::Approx(-m * g).epsilon(1e-4));  // on the lower sphere, pushed down
+      CHECK(overlap == doctest::Approx(delta).epsilon(1e-4));
+      CHECK(a == doctest::Approx(std::sqrt(r / 2 * delta)).epsilon(1e-4));
+      ++found;
+    } else {
+      CHECK(other.substr(0, 5) == "wall:");  // the resting clump's members, and nothing else
+      clump_load += fn;
+    }
+  }
+  CHECK(found == 2);
+  CHECK(clump_load == doctest::Approx(built.system.body_mass(1) * g).epsilon(1e-4));
+  // Before the first step no contact was evaluated: the t = 0 row has none.
+  CHECK(table.number(0, "time") > 0.0);
+  fs::remove_all(dir);
+}

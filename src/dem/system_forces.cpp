@@ -217,6 +217,8 @@ void System::add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& worst, s
       t += out.roll_torque_i - in.lever_i * in.n.cross(out.force);
       slot += out.force;
       ++count;
+      state.overlap = overlap;
+      state.force = out.force;
       kept.push_back(state);
     }
     std::erase_if(hist, [&](const MeshContactState& c) { return c.mesh == k; });

@@ -120,6 +120,7 @@ json to_json(const SceneConfig& s) {
          {"vtk_format", s.outputs.vtk_format == VtkFormat::ascii ? "ascii" : "binary"},
          {"energy_csv", s.outputs.energy_csv},
          {"contacts_csv", s.outputs.contacts_csv},
+         {"contact_pairs_csv", s.outputs.contact_pairs_csv},
          {"tracked_particles", s.outputs.tracked_particles},
          {"tracked_clumps", s.outputs.tracked_clumps}};
   if (s.outputs.interval) o["interval"] = *s.outputs.interval;

@@ -295,7 +295,7 @@ void read_outputs(const json& j, SceneConfig& s) {
   if (!j.contains("outputs")) return;
   const json& e = j.at("outputs");
   const std::string f = "outputs";
-  require_object(e, f, {"directory", "interval", "vtk", "vtk_format", "energy_csv", "contacts_csv",
+  require_object(e, f, {"directory", "interval", "vtk", "vtk_format", "energy_csv", "contacts_csv", "contact_pairs_csv",
                         "tracked_particles",
                         "tracked_clumps", "wall_quad_size"});
   s.outputs.directory = optional_text(e, "directory", f, s.outputs.directory);
@@ -307,6 +307,7 @@ void read_outputs(const json& j, SceneConfig& s) {
   s.outputs.vtk_format = format == "ascii" ? VtkFormat::ascii : VtkFormat::binary;
   s.outputs.energy_csv = boolean(e, "energy_csv", f, false);
   s.outputs.contacts_csv = boolean(e, "contacts_csv", f, false);
+  s.outputs.contact_pairs_csv = boolean(e, "contact_pairs_csv", f, false);
   s.outputs.tracked_particles = index_list(e, "tracked_particles");
   s.outputs.tracked_clumps = index_list(e, "tracked_clumps");
   s.outputs.wall_quad_size = optional_number(e, "wall_quad_size", f);

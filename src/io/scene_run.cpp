@@ -101,6 +101,7 @@ SceneRunSummary run_scene(const SceneConfig& config, const SceneRunOptions& opti
   std::optional<PvdCollection> particles_pvd, walls_pvd, meshes_pvd;
   std::unique_ptr<EnergyCsv> energy;
   std::unique_ptr<ContactsCsv> contacts;
+  std::unique_ptr<ContactPairsCsv> contact_pairs;
   if (o.vtk) {
     particles_pvd.emplace((dir / "particles.pvd").string());
     summary.files.push_back("particles.pvd");
@@ -121,6 +122,10 @@ SceneRunSummary run_scene(const SceneConfig& config, const SceneRunOptions& opti
   if (o.contacts_csv) {
     contacts = std::make_unique<ContactsCsv>((dir / "contacts.csv").string(), sys);
     summary.files.push_back("contacts.csv");
+  }
+  if (o.contact_pairs_csv) {
+    contact_pairs = std::make_unique<ContactPairsCsv>((dir / "contact_pairs.csv").string());
+    summary.files.push_back("contact_pairs.csv");
   }
 
   long step = 0;
@@ -145,6 +150,7 @@ SceneRunSummary run_scene(const SceneConfig& config, const SceneRunOptions& opti
     }
     if (energy) energy->write_row(sys);
     if (contacts) contacts->write_row(sys);
+    if (contact_pairs) contact_pairs->write_row(sys);
     ++summary.snapshots;
   };
   const auto report = [&] {
@@ -152,7 +158,7 @@ SceneRunSummary run_scene(const SceneConfig& config, const SceneRunOptions& opti
       options.progress({sys.time(), config.duration, step, total_steps, sys.size(), wall_seconds()});
   };
 
-  const bool any_output = o.vtk || o.energy_csv || o.contacts_csv;
+  const bool any_output = o.vtk || o.energy_csv || o.contacts_csv || o.contact_pairs_csv;
   double last_report = 0.0;
   double particle_steps = 0.0;
   // Rows fall on the step nearest each multiple of the interval (not every round(interval/Δt) steps,

@@ -221,9 +221,9 @@ void validate_run(const SceneConfig& s) {
 void validate_outputs(const SceneConfig& s) {
   const SceneOutputs& o = s.outputs;
   if (o.directory.empty()) throw InputError("outputs.directory", "must not be empty");
-  const bool any_output = o.vtk || o.energy_csv || o.contacts_csv;
+  const bool any_output = o.vtk || o.energy_csv || o.contacts_csv || o.contact_pairs_csv;
   if (any_output && !o.interval)
-    throw InputError("outputs.interval", "is required when vtk, energy_csv or contacts_csv is true");
+    throw InputError("outputs.interval", "is required when vtk, energy_csv, contacts_csv or contact_pairs_csv is true");
   if (o.interval && (!std::isfinite(*o.interval) || *o.interval <= 0.0 || *o.interval > s.duration))
     throw InputError("outputs.interval", fmt::format("value {} must be in (0, duration = {}] s", *o.interval, s.duration));
   if (!o.tracked_particles.empty() && !o.energy_csv)

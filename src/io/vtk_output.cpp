@@ -1,8 +1,10 @@
 // ParaView snapshots (particles, walls, meshes as .vtp; .pvd collections) and the energy / contacts CSV series.
 #include "demcal/io/vtk_output.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <tuple>
 
 #include "demcal/core/error.hpp"
 #include "vtk_arrays.hpp"
@@ -211,6 +213,39 @@ void ContactsCsv::write_row(const dem::System& s) {
     out_ << fmt::format(",{:.9g},{:.9g},{:.9g}", f.x(), f.y(), f.z());
   }
   out_ << "\n";
+  out_.flush();
+}
+
+ContactPairsCsv::ContactPairsCsv(const std::string& path) : out_(open_for_writing(path)) {
+  out_ << "time,particle,other,overlap,fn_x,fn_y,fn_z,ft_x,ft_y,ft_z,contact_radius\n";
+}
+
+void ContactPairsCsv::write_row(const dem::System& s) {
+  using With = dem::ContactRecord::With;
+  std::vector<dem::ContactRecord> contacts;
+  contacts.reserve(s.contact_count());
+  s.for_each_contact([&](const dem::ContactRecord& c) {
+    dem::ContactRecord r = c;
+    if (r.with == With::particle && r.other < r.i) {  // the same contact seen from the other particle
+      std::swap(r.i, r.other);
+      r.normal = -r.normal;
+      r.normal_force = -r.normal_force;
+      r.tangential_force = -r.tangential_force;
+    }
+    contacts.push_back(r);
+  });
+  // Storage order changes when the system renumbers its particles; the file should not.
+  std::sort(contacts.begin(), contacts.end(), [](const dem::ContactRecord& a, const dem::ContactRecord& b) {
+    return std::tuple(a.i, a.with, a.other, a.triangle) < std::tuple(b.i, b.with, b.other, b.triangle);
+  });
+  for (const dem::ContactRecord& c : contacts) {
+    const std::string other = c.with == With::particle ? fmt::format("{}", c.other)
+                              : c.with == With::wall   ? fmt::format("wall:{}", c.other)
+                                                       : fmt::format("mesh:{}", c.other);
+    const Vec3 &fn = c.normal_force, &ft = c.tangential_force;
+    out_ << fmt::format("{:.9g},{},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}\n", s.time(), c.i, other,
+                        c.overlap, fn.x(), fn.y(), fn.z(), ft.x(), ft.y(), ft.z(), c.contact_radius);
+  }
   out_.flush();
 }
 

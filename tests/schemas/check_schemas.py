@@ -153,6 +153,7 @@ NEGATIVES = {
         ("data/scenes/drop.json", "wall_quad_size without vtk", ("set", "/outputs/vtk", False)),
         ("data/scenes/drop.json", "tracked particles without energy_csv", ("set", "/outputs/energy_csv", False)),
         ("data/scenes/drop.json", "unknown vtk_format", ("add", "/outputs", "vtk_format", "hex")),
+        ("data/scenes/drop.json", "contact_pairs_csv not a boolean", ("add", "/outputs", "contact_pairs_csv", "yes")),
         ("data/scenes/drop.json", "unknown particle key", ("add", "/particles/0", "colour", "red")),
         ("data/scenes/jkr_pile.json", "no particles, clumps or factories", ("del", "/factories")),
         ("data/scenes/seed_drop.json", "template with spheres and builtin",

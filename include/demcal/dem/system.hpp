@@ -11,6 +11,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -107,6 +108,20 @@ struct SystemOptions {
   // Drag of the surrounding air on every free sphere and clump (off by default: the lab tests
   // model the paper's EDEM runs, which have no air; closing the loop can switch it on).
   AirDrag air;
+};
+
+// One contact at the last force evaluation, as System::for_each_contact lists it. Forces are those
+// that evaluation applied to particle i; the other body received the opposite.
+struct ContactRecord {
+  enum class With { particle, wall, mesh };
+  std::size_t i = 0;            // particle index
+  With with = With::particle;
+  std::size_t other = 0;        // particle index, wall index or mesh index
+  int triangle = -1;            // a mesh contact: the triangle the contact search found it on
+  Vec3 normal = Vec3::Zero();   // unit, from the other body to i
+  double overlap = 0.0;         // δ [m]; negative within a JKR release gap
+  Vec3 normal_force = Vec3::Zero(), tangential_force = Vec3::Zero();  // on i [N]
+  double contact_radius = 0.0;  // a [m]: Hertz √(R*·δ), or the JKR contact radius
 };
 
 struct FlatKickArrays;  // system_forces.cpp: the flat (vectorised) half-kicks' view of the particle arrays
@@ -229,6 +244,10 @@ public:
 
   // Active contacts (particle–particle + particle–wall) at the last force evaluation.
   std::size_t contact_count() const { return contact_count_; }
+  // Calls visit once for each of those contacts (contact_count() of them; none before the first
+  // step): particle pairs, then plane-wall and mesh contacts, in storage order. Read-only: it reads
+  // the forces the kernel stored for the step, and evaluates no contact law (system_contacts.cpp).
+  void for_each_contact(const std::function<void(const ContactRecord&)>& visit) const;
   std::size_t neighbour_rebuilds() const { return rebuilds_; }
   // Particle pairs in the neighbour list (within 2R_max + JKR gap + skin at the last rebuild); each
   // is evaluated every step, touching or not.
@@ -437,6 +456,10 @@ private:
     std::uint32_t mesh, triangle;
     ContactHistory history;
     Vec3 normal = Vec3::Zero();  // at the last step, to recognise the contact on the next triangle
+    // The last step's overlap [m] and force on the particle [N], for for_each_contact (the mesh
+    // slots hold only each mesh's sum).
+    double overlap = 0.0;
+    Vec3 force = Vec3::Zero();
   };
   static ContactHistory carried_mesh_history(const std::vector<MeshContactState>& hist, const MeshContactState& now,
                                              const std::vector<MeshContact>& contacts);

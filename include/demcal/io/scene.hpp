@@ -88,6 +88,7 @@ struct SceneOutputs {
   VtkFormat vtk_format = VtkFormat::binary;  // "ascii" or "binary" (appended raw data)
   bool energy_csv = false;         // energy.csv: energies, contacts, tracked particles
   bool contacts_csv = false;       // contacts.csv: contact count and force on every wall
+  bool contact_pairs_csv = false;  // contact_pairs.csv: a row per contact (pair, overlap, forces, radius)
   std::vector<std::size_t> tracked_particles;  // indices of explicit particles, in energy.csv
   std::vector<std::size_t> tracked_clumps;     // indices into SceneConfig::clumps, in energy.csv
   std::optional<double> wall_quad_size;  // [m]: also write walls as square quads of this side

@@ -83,4 +83,17 @@ private:
   std::size_t walls_ = 0, meshes_ = 0;
 };
 
+// contact_pairs.csv: one row per contact at each output time: time [s], particle, other (a particle
+// index, "wall:k" or "mesh:k"), overlap δ [m], fn_x, fn_y, fn_z (normal force) and ft_x, ft_y, ft_z
+// (tangential force) on `particle` [N], contact_radius a [m] (System::for_each_contact). A particle
+// pair is written lower index first; rows are sorted by particle, then other.
+class ContactPairsCsv {
+public:
+  explicit ContactPairsCsv(const std::string& path);
+  void write_row(const dem::System& system);  // every contact of the last force evaluation
+
+private:
+  std::ofstream out_;
+};
+
 }  // namespace demcal::io
