@@ -125,6 +125,7 @@ SceneRunSummary run_scene(const SceneConfig& config, const SceneRunOptions& opti
   std::optional<PvdCollection> particles_pvd, walls_pvd, meshes_pvd;
   std::unique_ptr<EnergyCsv> energy;
   std::unique_ptr<ContactsCsv> contacts;
+  std::unique_ptr<ContactPairsCsv> contact_pairs;
   if (o.vtk) {
     particles_pvd.emplace((dir / "particles.pvd").string());
     summary.files.push_back("particles.pvd");
@@ -146,29 +147,34 @@ SceneRunSummary run_scene(const SceneConfig& config, const SceneRunOptions& opti
     contacts = std::make_unique<ContactsCsv>((dir / "contacts.csv").string(), sys);
     summary.files.push_back("contacts.csv");
   }
+  if (o.contact_pairs_csv) {
+    contact_pairs = std::make_unique<ContactPairsCsv>((dir / "contact_pairs.csv").string());
+    summary.files.push_back("contact_pairs.csv");
+  }
 
   long step = 0;
   const auto write_outputs = [&] {
     if (particles_pvd) {
       const std::string name = fmt::format("particles_{:06d}.vtp", summary.snapshots);
-      write_particles_vtp((dir / name).string(), sys);
+      write_particles_vtp((dir / name).string(), sys, o.vtk_format);
       particles_pvd->add(sys.time(), name);
       summary.files.push_back(name);
     }
     if (walls_pvd) {
       const std::string name = fmt::format("walls_{:06d}.vtp", summary.snapshots);
-      write_walls_vtp((dir / name).string(), sys, *o.wall_quad_size);
+      write_walls_vtp((dir / name).string(), sys, *o.wall_quad_size, o.vtk_format);
       walls_pvd->add(sys.time(), name);
       summary.files.push_back(name);
     }
     if (meshes_pvd) {
       const std::string name = fmt::format("meshes_{:06d}.vtp", summary.snapshots);
-      write_meshes_vtp((dir / name).string(), sys);
+      write_meshes_vtp((dir / name).string(), sys, o.vtk_format);
       meshes_pvd->add(sys.time(), name);
       summary.files.push_back(name);
     }
     if (energy) energy->write_row(sys);
     if (contacts) contacts->write_row(sys);
+    if (contact_pairs) contact_pairs->write_row(sys);
     ++summary.snapshots;
   };
   const auto report = [&] {
@@ -176,7 +182,7 @@ SceneRunSummary run_scene(const SceneConfig& config, const SceneRunOptions& opti
       options.progress({sys.time(), config.duration, step, total_steps, sys.size(), wall_seconds()});
   };
 
-  const bool any_output = o.vtk || o.energy_csv || o.contacts_csv;
+  const bool any_output = o.vtk || o.energy_csv || o.contacts_csv || o.contact_pairs_csv;
   double last_report = 0.0;
   double particle_steps = 0.0;
   // Rows fall on the step nearest each multiple of the interval (not every round(interval/Δt) steps,
