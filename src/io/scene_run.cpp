@@ -31,10 +31,6 @@ void write_json(const fs::path& file, const json& j) {
   if (!out) throw InputError(file.string(), "writing the output file failed");
 }
 
-}  // namespace
-
-namespace {
-
 // The cost bound of a scene: its particles at the start plus what every factory can insert (its
 // target mass in spheres of radius_min), for every step of the duration.
 void require_affordable(const SceneConfig& config, const Scene& scene, double limit) {
@@ -49,7 +45,7 @@ void require_affordable(const SceneConfig& config, const Scene& scene, double li
   throw InputError("duration", fmt::format("the run would take {:.3g} steps of {:.3g} s with up to {:.4g} particles (factories included): "
                                            "{:.3g} particle-steps, above the limit {:.3g} (about {:.2g} h on one core); shorten the "
                                            "duration, insert fewer or larger particles, or raise --max-particle-steps",
-                                           steps, scene.system.time_step(), particles, work, limit, limit / 1.7e7 / 3600));
+                                           steps, scene.system.time_step(), particles, work, limit, limit / lab::particle_steps_per_core_second / 3600));
 }
 
 }  // namespace

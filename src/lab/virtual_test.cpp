@@ -41,7 +41,7 @@ void require_affordable(const std::string& test, double simulated_time, double t
                                "and densities set the time step, the test's settings the simulated time; raise the limit with "
                                "--max-particle-steps if the run is meant",
                                test, steps, time_step, simulated_time, particles, work, options.max_particle_steps,
-                               options.max_particle_steps / 1.7e7 / 3600));
+                               options.max_particle_steps / particle_steps_per_core_second / 3600));
 }
 
 std::vector<double> factor_values(const core::ParameterSet& params, const std::vector<std::string>& names) {

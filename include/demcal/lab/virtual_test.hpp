@@ -33,6 +33,8 @@ const std::vector<std::string>& run_profiles();
 // seconds at time step Δt with N particles. The default is about 1.6 h of one core at the kernel's
 // ~1.7·10⁷ particle-steps/s; a paper-profile repose run needs ~3·10⁹.
 inline constexpr double default_max_particle_steps = 1e11;
+// One core's throughput of the kernel on a settled bed (`demcal bench`), for the hours a limit stands for.
+inline constexpr double particle_steps_per_core_second = 1.7e7;
 
 struct RunOptions {
   std::string profile = "quick";
