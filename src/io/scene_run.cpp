@@ -33,19 +33,15 @@ void write_json(const fs::path& file, const json& j) {
 
 // The cost bound of a scene: its particles at the start plus what every factory can insert (its
 // target mass in spheres of radius_min), for every step of the duration.
-void require_affordable(const SceneConfig& config, const Scene& scene, double limit) {
+void require_affordable_scene(const SceneConfig& config, const Scene& scene, double limit) {
   double particles = static_cast<double>(scene.system.size());
   for (std::size_t k = 0; k < config.factories.size(); ++k) {
     const dem::FactoryConfig& f = config.factories[k].config;
     const double r = f.radius_min * config.scaling.factor, rho = config.materials[f.material].density;
     particles += f.target_mass / (rho * 4.0 / 3.0 * std::numbers::pi * r * r * r);
   }
-  const double steps = std::ceil(config.duration / scene.system.time_step()), work = steps * particles;
-  if (work <= limit) return;
-  throw InputError("duration", fmt::format("the run would take {:.3g} steps of {:.3g} s with up to {:.4g} particles (factories included): "
-                                           "{:.3g} particle-steps, above the limit {:.3g} (about {:.2g} h on one core); shorten the "
-                                           "duration, insert fewer or larger particles, or raise --max-particle-steps",
-                                           steps, scene.system.time_step(), particles, work, limit, limit / lab::particle_steps_per_core_second / 3600));
+  lab::require_affordable("scene (its factories at their full target mass)", config.duration, scene.system.time_step(), particles, limit,
+                          "duration");
 }
 
 }  // namespace
@@ -58,7 +54,7 @@ SceneRunSummary run_scene(const SceneConfig& config, const SceneRunOptions& opti
   Scene scene = build_scene(config);
   dem::System& sys = scene.system;
   const double dt = sys.time_step();
-  require_affordable(config, scene, options.max_particle_steps);
+  require_affordable_scene(config, scene, options.max_particle_steps);
   const long total_steps = static_cast<long>(std::ceil(config.duration / dt - 1e-9));
   const SceneOutputs& o = config.outputs;
 

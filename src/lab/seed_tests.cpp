@@ -244,8 +244,9 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
     // steps; free flight keeps the Rayleigh step.
     const double free_dt = s.time_step();
     const double impact_dt = std::min(free_dt, impact_duration(s, std::sqrt(2 * g * config_.drop_height)) / config_.impact_steps);
+    const double time_limit = fall_time + 0.5;  // a run ends by then at the latest
     // Bounded as if every orientation's whole run took the fine step.
-    require_affordable("rebound", (fall_time + 0.5) * static_cast<double>(n), impact_dt, static_cast<double>(s.size()), o);
+    require_affordable("rebound", time_limit * static_cast<double>(n), impact_dt, static_cast<double>(s.size()), o);
     const double reach = sphere ? sphere_radius : bounding_radius();
     std::vector<double> t{0}, z{height()};
     bool touched = false;
@@ -254,7 +255,7 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
     // A tumbling seed can touch with several of its spheres before it leaves the plate, so the run
     // goes on until it is clearly coming down from its highest point (or lies still), and the
     // rebound is the highest sampled centre of mass after the first impact.
-    while (s.time() < fall_time + 0.5) {
+    while (s.time() < time_limit) {
       // Fine steps while the body is within two sample intervals' travel of the plate. Contact is
       // checked at every step, not only at the samples: an impact is far shorter than a sample
       // interval, and a touch missed between samples would make the run wait for a later bounce.

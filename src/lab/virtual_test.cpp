@@ -32,16 +32,16 @@ void RunOptions::validate() const {
     throw InputError("max_particle_steps", fmt::format("{} must be in [1, 1e18]", max_particle_steps));
 }
 
-void require_affordable(const std::string& test, double simulated_time, double time_step, double particles, const RunOptions& options) {
+void require_affordable(const std::string& what, double simulated_time, double time_step, double particles, double limit,
+                        const std::string& field) {
   const double steps = simulated_time / time_step, work = steps * particles;
-  if (work <= options.max_particle_steps) return;  // a NaN estimate (0/0) is refused too
-  throw InputError("max_particle_steps",
-                   fmt::format("the {} run would take up to {:.3g} steps of {:.3g} s for {:.4g} s simulated, with {:.0f} particles: "
-                               "{:.3g} particle-steps, above the limit {:.3g} (about {:.2g} h on one core). The materials' shear moduli "
-                               "and densities set the time step, the test's settings the simulated time; raise the limit with "
-                               "--max-particle-steps if the run is meant",
-                               test, steps, time_step, simulated_time, particles, work, options.max_particle_steps,
-                               options.max_particle_steps / particle_steps_per_core_second / 3600));
+  if (work <= limit) return;  // a NaN estimate (0/0) is refused too
+  throw InputError(field, fmt::format("the {} run would take up to {:.3g} steps of {:.3g} s for {:.4g} s simulated, with {:.0f} particles: "
+                                      "{:.3g} particle-steps, above the limit {:.3g} (about {:.2g} h on one core). The materials' shear "
+                                      "moduli and densities set the time step, the settings the simulated time and the particle count; "
+                                      "raise the limit with --max-particle-steps if the run is meant",
+                                      what, steps, time_step, simulated_time, particles, work, limit,
+                                      limit / particle_steps_per_core_second / 3600));
 }
 
 std::vector<double> factor_values(const core::ParameterSet& params, const std::vector<std::string>& names) {

@@ -46,9 +46,15 @@ struct RunOptions {
   void validate() const;
 };
 
-// InputError naming max_particle_steps, with the estimate and what sets it, when a run of `test`
-// simulating up to `simulated_time` [s] at `time_step` [s] with `particles` would exceed the limit.
-void require_affordable(const std::string& test, double simulated_time, double time_step, double particles, const RunOptions& options);
+// InputError naming `field`, with the estimate and what sets it, when a run of `what` simulating up
+// to `simulated_time` [s] at `time_step` [s] with `particles` would exceed `limit` particle-steps.
+void require_affordable(const std::string& what, double simulated_time, double time_step, double particles, double limit,
+                        const std::string& field = "max_particle_steps");
+// The same against options.max_particle_steps.
+inline void require_affordable(const std::string& test, double simulated_time, double time_step, double particles,
+                               const RunOptions& options) {
+  require_affordable(test, simulated_time, time_step, particles, options.max_particle_steps);
+}
 
 // A virtual lab test. Callers use run(); implementations override evaluate(). The split keeps the
 // checks every test needs (valid options, every factor present, every declared response returned
