@@ -173,9 +173,10 @@ TEST_CASE("type A rolling friction stops a rolling sphere at the energy-balance 
 }
 
 TEST_CASE("1 and 2 threads give the same run (periodic, floor; JKR and type C, and the plain Hertz-Mindlin kernel)") {
-  // The general law, and plain Hertz–Mindlin, which runs the separate pair kernel.
+  // The general law, and plain Hertz–Mindlin, which runs the separate pair kernel. The third run
+  // changes its team every 50 steps, as the team sizer does when another process takes a core.
   for (const bool plain : {false, true}) {
-    auto run = [plain](int threads) {
+    auto run = [plain](auto threads_at) {
       PairParams p;
       p.restitution = 0.3;
       p.static_friction = 0.6;
@@ -186,7 +187,6 @@ TEST_CASE("1 and 2 threads give the same run (periodic, floor; JKR and type C, a
         p.surface_energy = 0.3;
       }
       System s = make_system(p);
-      s.set_threads(threads);
       // Without cohesion nothing holds the gas together: a hotter gas keeps it colliding.
       add_gas(s, 8, 2.4 * R, plain ? 0.5 : 0.05, 3);
       s.add_wall(PlaneWall{Vec3(0, 0, -12 * R), Vec3::UnitZ(), 0});
@@ -195,23 +195,26 @@ TEST_CASE("1 and 2 threads give the same run (periodic, floor; JKR and type C, a
       s.set_time_step(0.2 * s.rayleigh_time());
       std::size_t contacts = 0;  // summed over samples every 50 steps: how much the run collided
       for (int k = 0; k < 120; ++k) {
+        s.set_threads(threads_at(k));
         s.run(50);
         contacts += s.contact_count();
       }
       return std::pair{std::move(s), contacts};
     };
-    const auto [a, sampled] = run(1);
-    const System b = run(2).first;
+    const auto [a, sampled] = run([](int) { return 1; });
+    const System b = run([](int) { return 2; }).first;
+    const System c = run([](int k) { return k % 2 ? 1 : 2; }).first;
     double dx = 0, dv = 0;
     for (std::size_t i = 0; i < a.size(); ++i) {
-      dx = std::max(dx, (a.position(i) - b.position(i)).norm());
-      dv = std::max(dv, (a.velocity(i) - b.velocity(i)).norm());
+      dx = std::max({dx, (a.position(i) - b.position(i)).norm(), (a.position(i) - c.position(i)).norm()});
+      dv = std::max({dv, (a.velocity(i) - b.velocity(i)).norm(), (a.velocity(i) - c.velocity(i)).norm()});
     }
     MESSAGE(fmt::format("threads ({}): {} particles, {} contacts at the end, {} over 120 samples; max |Δx| = {:.3g} m, "
                         "max |Δv| = {:.3g} m/s", plain ? "plain Hertz-Mindlin" : "JKR, type C", a.size(), a.contact_count(),
                         sampled, dx, dv));
     CHECK(sampled > 1000);
     CHECK(a.contact_count() == b.contact_count());
+    CHECK(a.contact_count() == c.contact_count());
     CHECK(dx == 0.0);
     CHECK(dv == 0.0);
   }

@@ -20,6 +20,8 @@ void add_bench_command(CLI::App& app) {
                "add the bed's spheres in random order (as a factory does), to time memory locality");
   cmd->add_flag("--no-reorder{false}", a->options.reorder,
                "never renumber the particles in cell order (to time what the renumbering gains)");
+  cmd->add_flag("--fixed-team{false}", a->options.adapt_threads,
+               "always the full team of threads, even while one thread is faster (to time what adapting gains)");
   cmd->add_option("--model", a->model, "jkr (JKR + type A rolling) | hertz | both")
       ->check(CLI::IsMember({"jkr", "hertz", "both"}))->capture_default_str();
   cmd->add_option("--threads", a->options.threads, "thread counts to time, comma-separated")

@@ -22,7 +22,6 @@ using detail::parallel_threshold;
 using detail::PlainPairInputs;
 using detail::plain_hertz_pairs;
 using detail::rigid_velocity;
-using detail::thread_count;
 
 // The half-kicks of free spheres moved by F/m + g alone, over flat arrays (3 doubles a particle),
 // so that GCC vectorises them: v += Δt/2·(F/m + g) (v unchanged where 1/m = 0, a fixed sphere with
@@ -202,8 +201,11 @@ void System::add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& worst, s
     const PairConstants& pc = table_.pair(material_[i], mw.material);
     const double len = mesh_jkr_len_[i * nm + k];
     const double range = -jkr::scaled_gap_min * len;
-    std::vector<MeshContactState> kept;
-    const auto contacts = mw.mesh.sphere_contacts(x_[i], ri, range);
+    // Per thread and reused: a step's mesh contacts allocate nothing once these have grown.
+    thread_local TriangleMesh::ContactScratch scratch;
+    thread_local std::vector<MeshContactState> kept;
+    kept.clear();
+    const auto& contacts = mw.mesh.sphere_contacts(x_[i], ri, range, scratch);
     for (const MeshContact& mc : contacts) {
       const double overlap = ri - mc.distance;
       if (!(overlap > jkr::scaled_gap_min * len)) continue;
@@ -243,7 +245,7 @@ bool System::compute_forces(bool closing_kick, bool opening_kick) {
   std::array<Vec3, 27> shifts;
   for (int c = 0; c < 27; ++c) shifts[c] = image_shift(static_cast<std::uint8_t>(c));
   const double dt = dt_;
-  const int nt = thread_count(options_);
+  const int nt = team_size();
   // Plain Hertz–Mindlin between particles (no JKR, e(v) or rolling in any pair, plain_pairs_): a
   // first pass evaluates every pair on its own, vectorised across pairs (plain_hertz_pairs), and the
   // row passes below only sum its results. Walls and meshes keep the general law (a few % of the

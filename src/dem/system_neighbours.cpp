@@ -20,7 +20,6 @@ namespace demcal::dem {
 using core::InputError;
 using detail::jkr_length_of;
 using detail::parallel_threshold;
-using detail::thread_count;
 
 namespace {
 // The image code of periodic shifts s ∈ {−1, 0, 1}³ (System::image_shift turns it back into a vector).
@@ -401,7 +400,7 @@ void System::mark_cells_near_free(const NeighbourBuild& nb) {
 void System::build_pair_list(const NeighbourBuild& nb) {
   const std::size_t n = nb.n;
   const bool plain = plain_pairs_;
-  const int nt = thread_count(options_);
+  const int nt = team_size();
   const bool parallel = n >= parallel_threshold && nt > 1;
   const std::size_t n_shares = parallel ? static_cast<std::size_t>(nt) : 1;
   std::vector<PairRows> shares(n_shares);

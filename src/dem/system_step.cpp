@@ -2,6 +2,7 @@
 #include "demcal/dem/system.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <fmt/format.h>
@@ -60,10 +61,6 @@ void System::kick_bodies(double half) {
   }
 }
 
-Vec3 System::sphere_drag(std::size_t i) const {
-  return options_.air.enabled ? options_.air.force(v_[i], 2.0 * radius_[i]) : Vec3::Zero();
-}
-
 // Inline (both kicks of step() call it per particle) and without the drag call when air is off.
 [[gnu::always_inline]] inline void System::half_kick(std::size_t i, double half, const Vec3& g) {
   Vec3 f = f_[i];
@@ -107,7 +104,26 @@ double System::move_groups(double dt) {
   return max_disp2;
 }
 
+int System::team_size() const {
+  const int full = thread_count(options_);
+  return options_.adapt_threads && team_sizer_.full_team() == full ? team_sizer_.team() : full;
+}
+
+// A step of a system too small for the parallel path, or with one thread asked for, is not timed
+// (a clock read is a few % of a single seed's step).
 void System::step() {
+  const int full = thread_count(options_);
+  if (!options_.adapt_threads || full == 1 || x_.size() < parallel_threshold) {
+    advance();
+    return;
+  }
+  if (team_sizer_.full_team() != full) team_sizer_.reset(full);
+  const auto start = std::chrono::steady_clock::now();
+  advance();
+  team_sizer_.record(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+}
+
+void System::advance() {
   if (!(dt_ > 0.0)) throw InputError("time_step", "must be set (set_time_step) before stepping");
   if (!list_valid_) {
     validate_time_step();
@@ -120,7 +136,7 @@ void System::step() {
   const double dt = dt_, half = 0.5 * dt_;
   const Vec3 g = options_.gravity;
   double max_disp2 = 0.0;
-  const int nt = thread_count(options_);
+  const int nt = team_size();
   kick_bodies(half);
   drift_bodies(dt, half);
   // As in compute_forces: no OpenMP region at all for small systems (a one-thread team costs futex calls).

@@ -220,8 +220,15 @@ void TriangleMesh::prepare(double reach) {
 }
 
 std::vector<MeshContact> TriangleMesh::sphere_contacts(const Vector3d& centre, double radius, double range) const {
+  ContactScratch scratch;
+  return sphere_contacts(centre, radius, range, scratch);
+}
+
+const std::vector<MeshContact>& TriangleMesh::sphere_contacts(const Vector3d& centre, double radius, double range,
+                                                              ContactScratch& scratch) const {
   const double reach = radius + range;
-  std::vector<int> candidates;
+  std::vector<int>& candidates = scratch.triangles;
+  candidates.clear();
   if (grid_valid_ && reach <= cell_) {
     // The sphere's reach fits in one cell, so the 2×2×2 block of cells around it holds every triangle it can touch.
     std::array<int, 3> a{}, b{};
@@ -242,8 +249,9 @@ std::vector<MeshContact> TriangleMesh::sphere_contacts(const Vector3d& centre, d
     for (std::size_t t = 0; t < faces_.size(); ++t) candidates[t] = static_cast<int>(t);
   }
 
-  struct Raw { int tri; ClosestPoint cp; double dist; };
-  std::vector<Raw> raw;
+  using Raw = ContactScratch::Candidate;
+  std::vector<Raw>& raw = scratch.candidates;
+  raw.clear();
   for (int t : candidates) {
     const auto& f = faces_[t];
     const ClosestPoint cp = closest_point_on_triangle(centre, vertices_[f[0]], vertices_[f[1]], vertices_[f[2]]);
@@ -260,27 +268,28 @@ std::vector<MeshContact> TriangleMesh::sphere_contacts(const Vector3d& centre, d
   const double same = 1e-9 * reach;
   const auto closest_of = [&](int tri) -> const Raw* {
     for (const auto& r : raw)
-      if (r.tri == tri) return &r;
+      if (r.triangle == tri) return &r;
     return nullptr;
   };
   const auto shadowed = [&](const Raw& r) {
     for (const auto& o : raw)
-      if (o.tri < r.tri && (o.cp.point - r.cp.point).norm() <= same) return true;
-    if (r.cp.feature == MeshFeature::face) return false;
-    const auto& f = faces_[r.tri];
-    const int u = f[r.cp.local_index];
-    const int v = r.cp.feature == MeshFeature::edge ? f[(r.cp.local_index + 1) % 3] : u;
+      if (o.triangle < r.triangle && (o.closest.point - r.closest.point).norm() <= same) return true;
+    if (r.closest.feature == MeshFeature::face) return false;
+    const auto& f = faces_[r.triangle];
+    const int u = f[r.closest.local_index];
+    const int v = r.closest.feature == MeshFeature::edge ? f[(r.closest.local_index + 1) % 3] : u;
     for (int n : vertex_triangles_[static_cast<std::size_t>(u)]) {
       const auto& g = faces_[n];
-      if (n == r.tri || (v != u && std::find(g.begin(), g.end(), v) == g.end())) continue;  // not sharing the edge
+      if (n == r.triangle || (v != u && std::find(g.begin(), g.end(), v) == g.end())) continue;  // not sharing the edge
       const Raw* o = closest_of(n);
-      if (o && (o->cp.point - r.cp.point).norm() > same) return true;
+      if (o && (o->closest.point - r.closest.point).norm() > same) return true;
     }
     return false;
   };
-  std::vector<MeshContact> out;
+  std::vector<MeshContact>& out = scratch.contacts;
+  out.clear();
   for (const auto& r : raw)
-    if (!shadowed(r)) out.push_back({r.tri, r.cp.feature, r.cp.point, (centre - r.cp.point) / r.dist, r.dist});
+    if (!shadowed(r)) out.push_back({r.triangle, r.closest.feature, r.closest.point, (centre - r.closest.point) / r.distance, r.distance});
   return out;
 }
 

@@ -73,6 +73,7 @@ System make_bed(bool cohesive, int nx, int ny, int nz, bool shuffled, bool reord
 
 void bench_bed(std::FILE* out, bool cohesive, const BedBenchOptions& o) {
   System s = make_bed(cohesive, o.size, o.size, o.layers, o.shuffled, o.reorder);
+  s.set_adapt_threads(o.adapt_threads);
   // Settling is not timed per thread count; it runs on the most threads asked for.
   omp_set_num_threads(*std::max_element(o.threads.begin(), o.threads.end()));
   const auto t0 = std::chrono::steady_clock::now();
@@ -94,6 +95,7 @@ void bench_bed(std::FILE* out, bool cohesive, const BedBenchOptions& o) {
     std::vector<double> rates;
     for (int rep = 0; rep < o.repeats; ++rep) {
       const std::size_t rebuilds0 = s.neighbour_rebuilds();
+      const std::uint64_t team0 = s.timed_team_steps(), full0 = s.full_team_steps();
       double contacts = 0, pairs = 0;
       const auto t1 = std::chrono::steady_clock::now();
       const double cpu1 = process_cpu_s();
@@ -108,13 +110,17 @@ void bench_bed(std::FILE* out, bool cohesive, const BedBenchOptions& o) {
       const double cpu = process_cpu_s() - cpu1;
       const double rate = static_cast<double>(s.size()) * timed / wall;
       rates.push_back(rate);
+      const std::uint64_t team_steps = s.timed_team_steps() - team0;
+      const std::string team = threads == 1 ? ""
+          : !o.adapt_threads ? " | team fixed"
+          : fmt::format(" | full team {:.0f} % of steps", team_steps ? 100.0 * (s.full_team_steps() - full0) / team_steps : 100.0);
       fmt::print(out,
                  "  {} | {} thread{} | {:6.2f} M particle-steps/s | {} steps in {:.2f} s | "
-                 "{:.2f} contacts/particle | {:.2f} listed pairs/particle | {} rebuilds | peak RSS {:.0f} MB | CPU {:.2f} s ({:.2f} M per CPU-s)\n",
+                 "{:.2f} contacts/particle | {:.2f} listed pairs/particle | {} rebuilds | peak RSS {:.0f} MB | CPU {:.2f} s ({:.2f} M per CPU-s){}\n",
                  model, threads, threads > 1 ? "s" : " ", rate / 1e6, timed, wall,
                  2.0 * contacts / static_cast<double>(timed / chunk) / s.size(),
                  pairs / static_cast<double>(timed / chunk) / s.size(), s.neighbour_rebuilds() - rebuilds0,
-                 peak_rss_mb(), cpu, static_cast<double>(s.size()) * timed / cpu / 1e6);
+                 peak_rss_mb(), cpu, static_cast<double>(s.size()) * timed / cpu / 1e6, team);
       std::fflush(out);
     }
     if (rates.size() > 1) {

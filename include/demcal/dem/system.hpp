@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "demcal/core/spin_barrier.hpp"
+#include "demcal/core/team_sizer.hpp"
 #include "demcal/core/stealing_shares.hpp"
 #include "demcal/dem/clump.hpp"
 #include "demcal/dem/contact_law.hpp"
@@ -99,6 +100,9 @@ struct SystemOptions {
   double max_overlap_fraction = 0.1;      // δ/R_min beyond this is an instability
   double max_time_step_fraction = 1.0;    // Δt above this × Rayleigh time is refused
   int threads = 0;                        // 0: OpenMP default
+  // Run a step on one thread instead of the full team while that is measured to be faster (another
+  // process holds a core); see core::TeamSizer. Off: always the full team.
+  bool adapt_threads = true;
   // Every reorder_interval-th neighbour build (the first included) renumbers the particles' storage
   // in cell order, clumps kept whole, so that neighbours in space are neighbours in memory; particle
   // indices seen from outside never change. 0: never. Below reorder_min_particles everything fits
@@ -168,6 +172,7 @@ public:
   void set_gravity(const Vec3& g) { options_.gravity = g; }
   const Vec3& gravity() const { return options_.gravity; }  // [m/s²]
   void set_threads(int n) { options_.threads = n; }
+  void set_adapt_threads(bool on) { options_.adapt_threads = on; }
   // The coarse-graining factor the particles were built with, recorded for every result.
   void set_scaling(const ParticleScaling& s);
   const ParticleScaling& scaling() const { return scaling_; }
@@ -186,6 +191,9 @@ public:
   void check_no_overlaps(const OverlapAllowance& allowed = {}) const;
 
   void step();
+  // Steps made so far on the parallel path, and of those by the full team (the rest by one thread).
+  std::uint64_t timed_team_steps() const { return team_sizer_.steps(); }
+  std::uint64_t full_team_steps() const { return team_sizer_.full_team_steps(); }
   void run(long steps) {
     for (long k = 0; k < steps; ++k) step();
   }
@@ -314,6 +322,9 @@ private:
   void set_motion(Wall& w, const std::string& field, const Vec3& velocity, const Vec3& angular_velocity, const Vec3& pivot);
   void prepare_meshes();
   void validate_time_step() const;
+  // The step's body (step() times it for the team sizer), and the threads its parallel loops use.
+  void advance();
+  int team_size() const;
 
   // The neighbour list (system_neighbours.cpp; image_shift and pair_vector inline in system_internal.hpp).
   Vec3 image_shift(std::uint8_t code) const;
@@ -402,7 +413,6 @@ private:
   void drift_bodies(double dt, double half);
   void kick_and_drift_particles(std::size_t n_moving, double dt, double half, const Vec3& g, double& max_disp2);
   void close_kick_particles(std::size_t n_moving, double half, const Vec3& g, bool& bad);
-  Vec3 sphere_drag(std::size_t i) const;  // air drag on free sphere i [N]; zero without air
   // v += Δt/2·(F/m + g), ω += Δt/2·T/I for free sphere i (both half-kicks of velocity Verlet).
   void half_kick(std::size_t i, double half, const Vec3& g);
   // Moves the groups rigidly by one step; returns a bound on the largest squared displacement of a
@@ -544,6 +554,8 @@ private:
   // The barrier between the force region's passes, and each thread's largest |x − x_build|² [m²]
   // after the fused opening kick (a line each, as every thread writes its own).
   core::SpinBarrier pass_barrier_;
+  // The team of the step being made (team_size()), chosen by team_sizer_ when options_.adapt_threads.
+  core::TeamSizer team_sizer_;
   struct alignas(64) DriftSlot {
     double max_disp2 = 0.0;
   };

@@ -59,6 +59,16 @@ public:
   // vertex is nearer (one contact on a flat or convex patch, however many triangles meet there).
   // Uses the search grid of prepare() when it covers radius + range, else tests every triangle.
   std::vector<MeshContact> sphere_contacts(const Eigen::Vector3d& centre, double radius, double range = 0) const;
+  // The same into buffers the caller keeps (one per thread), so that a query in the force loop
+  // allocates nothing once they have grown; returns scratch.contacts.
+  struct ContactScratch {
+    struct Candidate { int triangle; ClosestPoint closest; double distance; };
+    std::vector<int> triangles;
+    std::vector<Candidate> candidates;
+    std::vector<MeshContact> contacts;
+  };
+  const std::vector<MeshContact>& sphere_contacts(const Eigen::Vector3d& centre, double radius, double range,
+                                                  ContactScratch& scratch) const;
   // Bins the triangles on a grid of cells no smaller than `reach` (the largest radius + range);
   // call after every motion and before querying from several threads (queries only read).
   void prepare(double reach);

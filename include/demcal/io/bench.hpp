@@ -23,6 +23,7 @@ struct BedBenchOptions {
   // the median are printed too (on a shared machine the best is the closest to an idle one).
   int repeats = 1;
   bool reorder = true;  // the kernel's renumbering in cell order (SystemOptions::reorder_interval)
+  bool adapt_threads = true;  // one thread while it is faster than the team (SystemOptions::adapt_threads)
 };
 
 // InputError naming the option ("--steps", "--size", "--model", "--threads") and its range.
