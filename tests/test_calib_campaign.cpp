@@ -371,6 +371,44 @@ TEST_CASE("verification: the runs' mean with its 95 % t interval, and its agreem
   CHECK(noted);
 }
 
+TEST_CASE("verification runs leave their snapshots in a folder each, listed in the summary; a reused run shows none") {
+  auto config = calib::read_campaign(std::string(DEMCAL_SOURCE_DIR) + "/data/campaigns/identity.json");
+  const auto dir = std::filesystem::temp_directory_path() / fmt::format("demcal_test_snapshots_{}", ::getpid());
+  std::filesystem::remove_all(dir);
+  config.verification.snapshot_dir = dir.string();
+  const std::uint64_t first = config.seed + config.verification.seed_offset, reused = first + 1;
+  // A file an older run left where the reused run's snapshots would go: it must not be listed.
+  std::filesystem::create_directories(dir / fmt::format("repose-seed-{}", reused));
+  std::ofstream(dir / fmt::format("repose-seed-{}", reused) / "repose_side_view.png") << "old";
+  std::size_t with_dir = 0;
+  const auto result = calib::run_campaign(config, [&](const std::vector<calib::RunRequest>& reqs) {
+    for (const auto& r : reqs) {
+      if (r.options.vtk_dir.empty()) continue;
+      ++with_dir;
+      CHECK(r.options.vtk_dir == (dir / fmt::format("{}-seed-{}", r.test, r.options.seed)).string());
+      if (r.options.seed == reused) continue;  // as if taken from the store: nothing written
+      std::filesystem::create_directories(r.options.vtk_dir);
+      std::ofstream(std::filesystem::path(r.options.vtk_dir) / "repose_side_view.png") << "png";
+    }
+    return calib::run_plainly(reqs, calib::campaign_test_factory(config));
+  });
+  CHECK(with_dir == static_cast<std::size_t>(config.verification.replicates));  // only the verification's runs
+  const json& shots = result.summary["verification"]["snapshots"];
+  REQUIRE(shots.size() == static_cast<std::size_t>(config.verification.replicates));
+  for (const auto& run : shots) {
+    const auto seed = run["seed"].get<std::uint64_t>();
+    CAPTURE(seed);
+    if (seed == reused) {
+      CHECK(run["files"].empty());
+    } else {
+      REQUIRE(run["files"].size() == 1);
+      CHECK(run["files"][0] == (dir / fmt::format("repose-seed-{}", seed) / "repose_side_view.png").string());
+    }
+  }
+  CHECK(shots[0]["seed"].get<std::uint64_t>() == first);
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("a campaign's or loop's name stays a folder name under the output root") {
   auto j = core::read_json_file(std::string(DEMCAL_SOURCE_DIR) + "/data/campaigns/identity.json", "config");
   for (const char* bad : {"../../../somewhere", "/tmp/x", "a/b", ".hidden", ""}) {

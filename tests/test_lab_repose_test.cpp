@@ -13,7 +13,11 @@
 #include <fmt/format.h>
 
 #include "demcal/core/error.hpp"
+#include "demcal/io/vtk_output.hpp"
 #include "demcal/lab/repose_test.hpp"
+#include "demcal/lab/snapshot.hpp"
+#include "support.hpp"
+#include "vtk_reader.hpp"
 
 using demcal::core::InputError;
 using namespace demcal::lab;
@@ -75,11 +79,13 @@ demcal::core::ParameterSet test_parameters(double rolling, double surface_energy
   return s;
 }
 
-Responses run_tiny(double rolling, double surface_energy, std::uint64_t seed = 1, const std::string& png = "") {
+Responses run_tiny(double rolling, double surface_energy, std::uint64_t seed = 1, const std::string& png = "",
+                   const std::string& vtk_dir = "") {
   auto c = tiny_config();
   c.png_path = png;
   RunOptions o;
   o.seed = seed;
+  o.vtk_dir = vtk_dir;
   return ReposeTest(c).run(test_parameters(rolling, surface_energy), o);
 }
 
@@ -100,10 +106,20 @@ std::string summary(const Responses& r) {
 
 }  // namespace
 
-TEST_CASE("repose test: a heap forms on the plate with a plausible angle, and the side view is written") {
+TEST_CASE("repose test: a heap forms on the plate with a plausible angle; the side view and the 3-D snapshot are written") {
   const auto png = (std::filesystem::temp_directory_path() / "demcal_repose_test_side_view.png").string();
+  const auto vtk = std::filesystem::temp_directory_path() / fmt::format("demcal_repose_test_vtk_{}", ::getpid());
   std::filesystem::remove(png);
-  const Responses r = run_tiny(0.35, 0.0, 1, png);
+  std::filesystem::remove_all(vtk);
+  demcal::lab::set_snapshot_writer(demcal::io::write_system_snapshot);
+  const Responses r = run_tiny(0.35, 0.0, 1, png, vtk.string());
+  demcal::lab::set_snapshot_writer({});
+  // The final state for ParaView: one vertex per particle with its radius, and the scene's meshes.
+  const auto arrays = test_support::read_vtk_arrays(test_support::slurp(vtk / "repose_heap.vtp"));
+  const auto& radius = test_support::vtk_array(arrays, "radius");
+  CHECK(radius.bits.size() == r.diagnostics["particle_count"].get<std::size_t>());
+  CHECK(std::filesystem::file_size(vtk / "repose_heap_meshes.vtp") > 1000);
+  std::filesystem::remove_all(vtk);
   MESSAGE("cohesionless reference heap: ", summary(r));
   const double a = r.value("repose_angle");
   CHECK(a > 15 * deg);

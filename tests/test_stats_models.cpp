@@ -195,6 +195,18 @@ TEST_CASE("curve fits: exact recovery, R^2, inversion inside the range") {
   CHECK_THROWS_AS(stats::parse_curve_form("spline", "--form"), core::InputError);
 }
 
+TEST_CASE("a curve's equation prints the round-off of a zero coefficient as 0") {
+  // y = 1 + 30x exactly, fitted with a quadratic: the x² coefficient is round-off (~1e-13).
+  Eigen::VectorXd x(6), y(6);
+  for (int i = 0; i < 6; ++i) x[i] = 0.1 + 0.05 * i, y[i] = 1 + 30 * x[i];
+  const auto q = stats::fit_curve(x, y, stats::CurveForm::polynomial2);
+  CHECK(std::abs(q.coefficients[2]) < 1e-8);
+  CHECK(q.equation() == "y = 1 + 30x + 0x^2");
+  // A small but real term stays: 1e-6 x² over x ≤ 0.35 is 1e-7 of the constant, above the 1e-9 cut.
+  for (int i = 0; i < 6; ++i) y[i] = 1 + 30 * x[i] + 1e-6 * x[i] * x[i];
+  CHECK(stats::fit_curve(x, y, stats::CurveForm::polynomial2).equation().find("0x^2") == std::string::npos);
+}
+
 TEST_CASE("prediction standard error and gradient of a fitted quadratic") {
   const Eigen::MatrixXd x = grid3x3(3);
   Eigen::VectorXd y(x.rows());

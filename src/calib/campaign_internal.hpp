@@ -74,6 +74,7 @@ struct Chain {
     double mean = 0, sd = 0, error = 0, ci_low = 0, ci_high = 0, z = 0;
     bool consistent = false;
     std::vector<double> y;
+    json snapshots = json::array();  // per run: {seed, files} (files empty when taken from the store)
   };
   Verified verify(const std::string& test, const Measurement& m);
   void verify_all();

@@ -11,7 +11,7 @@ std::string fixed(double v, int digits) { return fmt::format("{:.{}g}", v, digit
 core::ReportTable anova_table(const stats::AnovaTable& qa, std::string title) {
   core::ReportTable qt{std::move(title), {"source", "SS", "df", "MS", "F", "p"}, {}};
   auto add_row = [&](const stats::AnovaRow& r) {
-    qt.rows.push_back({r.source, fixed(r.ss), std::to_string(r.df), fixed(r.ms), std::isfinite(r.f) ? fixed(r.f) : "",
+    qt.rows.push_back({r.source, fixed(r.ss), std::to_string(r.df), std::isfinite(r.ms) ? fixed(r.ms) : "", std::isfinite(r.f) ? fixed(r.f) : "",
                        std::isfinite(r.p) ? fixed(r.p, 3) : ""});
   };
   add_row(qa.model);

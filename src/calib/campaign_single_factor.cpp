@@ -2,9 +2,12 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <limits>
 
 #include "campaign_internal.hpp"
 #include "demcal/stats/curve_fit.hpp"
+#include "demcal/stats/distributions.hpp"
+#include "demcal/stats/sample_summary.hpp"
 
 namespace demcal::calib::detail {
 
@@ -25,17 +28,32 @@ void Chain::single_factor(const SingleFactorStage& st) {
                           {st.parameter, fmt::format("{} ({})", response, st.measured.unit)}, {}};
   json runs = json::array();
   for (std::size_t k = 0; k < st.values.size(); ++k) {
+    const std::vector<double> reps(y_all.begin() + static_cast<std::ptrdiff_t>(k * st.replicates),
+                                   y_all.begin() + static_cast<std::ptrdiff_t>((k + 1) * st.replicates));
     double mean = 0;
-    for (int r = 0; r < st.replicates; ++r) mean += y_all[k * st.replicates + r] / st.replicates;
+    for (double v : reps) mean += v / st.replicates;
     x[static_cast<Eigen::Index>(k)] = st.values[k];
     y[static_cast<Eigen::Index>(k)] = mean;
     table.rows.push_back({fixed(st.values[k]), fixed(mean)});
-    runs.push_back({{"x", st.values[k]}, {"y", mean}});
+    json run{{"x", st.values[k]}, {"y", mean}, {"replicates", reps}};
+    if (reps.size() >= 2) {
+      const stats::SampleSummary sm = stats::summarize_sample(reps);
+      run["ci95"] = {sm.ci_low, sm.ci_high};
+    }
+    runs.push_back(run);
   }
   const auto form = stats::parse_curve_form(st.form, "form");
   const stats::CurveFit fit = stats::fit_curve(x, y, form);
   const double target = st.measured.value * st.measured.per_si;
   const auto roots = stats::invert_curve(fit, target);
+  // The fitted curve and its 95 % confidence band (of the fitted mean), for the sweep's figure.
+  json curve{{"x", json::array()}, {"y", json::array()}, {"low", json::array()}, {"high", json::array()}};
+  const double t = fit.df_residual > 0 ? stats::t_quantile(0.975, fit.df_residual) : std::numeric_limits<double>::quiet_NaN();
+  for (int k = 0; k <= 50; ++k) {
+    const double xk = x.minCoeff() + (x.maxCoeff() - x.minCoeff()) * k / 50.0, yk = fit.evaluate(xk), half = t * fit.prediction_se(xk);
+    curve["x"].push_back(xk), curve["y"].push_back(yk);
+    if (std::isfinite(half)) curve["low"].push_back(yk - half), curve["high"].push_back(yk + half);
+  }
   const double lo = x.minCoeff(), hi = x.maxCoeff(), mid = 0.5 * (lo + hi);
   double chosen = mid;
   std::string how, uncertainty_note;
@@ -79,7 +97,10 @@ void Chain::single_factor(const SingleFactorStage& st) {
                                              {"coefficients", std::vector<double>(fit.coefficients.data(), fit.coefficients.data() + fit.coefficients.size())},
                                              {"form", stats::to_string(form)},
                                              {"r2", fit.r2},
+                                             {"curve", curve},
                                              {"measured", target},
+                                             {"measured_spread", st.measured.spread * st.measured.per_si},
+                                             {"replicates", st.replicates},
                                              {"reached", !roots.empty()},
                                              {"calibrated", chosen},
                                              {"uncertainty", u_x ? json(*u_x) : json(nullptr)},

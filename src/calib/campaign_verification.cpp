@@ -1,5 +1,7 @@
 // Campaign stage: verification runs with new seeds at the calibrated point, tested against the measurements.
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fmt/format.h>
 #include <limits>
 
@@ -14,10 +16,24 @@ Chain::Verified Chain::verify(const std::string& test, const Measurement& m) {
   const VerificationStage& v = config.verification;
   const std::string response = response_of(test);
   std::vector<RunRequest> reqs;
-  for (int r = 0; r < v.replicates; ++r) reqs.push_back(request(test, current, config.seed + v.seed_offset + static_cast<std::uint64_t>(r)));
+  for (int r = 0; r < v.replicates; ++r) {
+    reqs.push_back(request(test, current, config.seed + v.seed_offset + static_cast<std::uint64_t>(r)));
+    if (v.snapshot_dir.empty()) continue;
+    // Emptied first: a run taken from the store writes nothing, and must not show an older run's files.
+    const auto dir = std::filesystem::path(v.snapshot_dir) / fmt::format("{}-seed-{}", test, reqs.back().options.seed);
+    std::filesystem::remove_all(dir);
+    reqs.back().options.vtk_dir = dir.string();
+  }
   say("verification", fmt::format("{} runs of {} with new seeds", reqs.size(), test));
   Verified out;
   out.y = run_batch(reqs, response, m.per_si);
+  for (const RunRequest& r : reqs) {
+    json files = json::array();
+    if (!r.options.vtk_dir.empty() && std::filesystem::is_directory(r.options.vtk_dir))
+      for (const auto& f : std::filesystem::directory_iterator(r.options.vtk_dir)) files.push_back(f.path().string());
+    std::sort(files.begin(), files.end());
+    out.snapshots.push_back({{"seed", r.options.seed}, {"files", files}});
+  }
   const double target = m.value * m.per_si, spread = m.spread * m.per_si;
   double se = 0;
   if (out.y.size() >= 2) {
@@ -60,7 +76,8 @@ void Chain::verify_all() {
     const Measurement& m = checks[c].second;
     const json j{{"test", checks[c].first}, {"response", response_of(checks[c].first)}, {"unit", m.unit}, {"y", v.y}, {"mean", v.mean},
                  {"sd", v.sd}, {"ci95", {v.ci_low, v.ci_high}}, {"measured", target}, {"measured_spread", m.spread * m.per_si},
-                 {"z", std::isfinite(v.z) ? json(v.z) : json(nullptr)}, {"consistent", v.consistent}, {"relative_error", v.error}};
+                 {"z", std::isfinite(v.z) ? json(v.z) : json(nullptr)}, {"consistent", v.consistent}, {"relative_error", v.error},
+                 {"snapshots", v.snapshots}};
     if (c == 0) {
       result.verification_mean = v.mean, result.verification_sd = v.sd, result.verification_error = v.error;
       result.summary["verification"] = j;

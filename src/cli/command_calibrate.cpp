@@ -24,6 +24,7 @@
 #include "demcal/core/error.hpp"
 #include "demcal/io/campaign_figures.hpp"
 #include "demcal/io/plot.hpp"
+#include "demcal/io/report_html.hpp"
 #include "demcal/io/report_output.hpp"
 #include "demcal/mpi/session.hpp"
 
@@ -98,10 +99,31 @@ struct Execution {
   std::string description;  // "with 2 job(s)", "on 2 MPI ranks (...)"
 };
 
+// The verification runs' snapshot files (side views, VTK), as links relative to the output folder.
+std::vector<io::ReportLink> snapshot_links(const nlohmann::json& summary, const std::filesystem::path& out) {
+  std::vector<io::ReportLink> links;
+  auto add = [&](const nlohmann::json& v) {
+    for (const auto& run : v.value("snapshots", nlohmann::json::array()))
+      for (const auto& f : run["files"]) {
+        const std::string name = std::filesystem::path(f.get<std::string>()).filename().string();
+        const std::string what = name.ends_with(".png")          ? "heap side view (PNG)"
+                                 : name.ends_with("_meshes.vtp") ? "the scene's meshes (VTK, for ParaView)"
+                                 : name.ends_with(".vtp")        ? "3-D particles (VTK, for ParaView)"
+                                                                 : name;
+        links.push_back({fmt::format("{}, verification run with seed {}: {}", v["test"].get<std::string>(), run["seed"].get<std::uint64_t>(), what),
+                         std::filesystem::relative(f.get<std::string>(), out).generic_string()});
+      }
+  };
+  if (summary.contains("verification")) add(summary["verification"]);
+  for (const auto& v : summary.value("verification_other", nlohmann::json::array())) add(v);
+  return links;
+}
+
 // Runs the campaign with `eo` (local jobs and any remote workers) and writes every output.
 void run_and_write(const CalibrateArgs& a, Campaign& c, calib::ExecutorOptions eo, ProgressLine& progress,
                    const std::function<Execution()>& execution) {
   eo.progress = [&progress](const calib::RunProgress& p) { progress.runs(p); };
+  c.config.verification.snapshot_dir = (c.out / "verification").string();
   const auto start = std::chrono::steady_clock::now();
   const calib::BatchRunner runner = [&](const std::vector<calib::RunRequest>& r) { return calib::run_all(r, *c.store, eo); };
   calib::CampaignResult result =
@@ -120,12 +142,19 @@ void run_and_write(const CalibrateArgs& a, Campaign& c, calib::ExecutorOptions e
   if (!a.no_plots && io::gnuplot_available()) figures = io::campaign_figures(result.summary, (out / "figures").string());
   const std::string figure_md = figures.empty() ? (a.no_plots ? "" : "\n## Figures\n\nNone: gnuplot is not installed.\n")
                                                 : "\n## Figures\n\n" + io::figure_links(figures, out.string());
-  write_text(out / "report.md", md.str() + figure_md + fmt::format("\nWall time {:.1f} s {}; {} runs in the store {}.\n", wall,
-                                                                   ex.description, c.store->count(), c.store_path));
+  const std::vector<io::ReportLink> links = snapshot_links(result.summary, out);
+  std::string links_md = links.empty() ? "" : "\n## Verification runs' snapshots\n\n";
+  for (const auto& l : links) links_md += fmt::format("- [{}]({})\n", l.caption, l.path);
+  const std::string footer = fmt::format("Wall time {:.1f} s {}; {} runs in the store {}.", wall, ex.description, c.store->count(), c.store_path);
+  write_text(out / "report.md", md.str() + figure_md + links_md + "\n" + footer + "\n");
+  std::ostringstream html;
+  io::write_html(result.report, figures, links, footer, html);
+  write_text(out / "report.html", html.str());
   write_text(out / "report.json", io::to_json(result.report).dump(2) + "\n");
   write_text(out / "summary.json", result.summary.dump(2) + "\n");
   const auto tables = write_tables(result.report, out);
-  std::cout << fmt::format("calibrated parameter set: {}\nreport: {}\n", (out / "parameters.json").string(), (out / "report.md").string());
+  std::cout << fmt::format("calibrated parameter set: {}\nreport: {} (and report.html)\n", (out / "parameters.json").string(),
+                           (out / "report.md").string());
   std::cout << fmt::format("tables: {} CSV files in {}\n", tables.size(), (out / "tables").string());
   for (const auto& f : figures) std::cout << "figure: " << f.path << "\n";
   std::cout << fmt::format("verification: {:.5g} +- {:.3g}, relative error {:.2f} %; wall time {:.1f} s\n", result.verification_mean,

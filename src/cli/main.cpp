@@ -6,8 +6,12 @@
 #include "commands.hpp"
 #include "demcal/core/error.hpp"
 #include "demcal/core/version.hpp"
+#include "demcal/io/vtk_output.hpp"
+#include "demcal/lab/snapshot.hpp"
 
 int main(int argc, char** argv) {
+  // A test given a VTK directory (lab --vtk, a campaign's verification runs) leaves its final state there.
+  demcal::lab::set_snapshot_writer(demcal::io::write_system_snapshot);
   CLI::App app{"demcal: design-of-experiments calibration of DEM contact parameters"};
   app.set_version_flag("--version", demcal::version);
   app.require_subcommand(1);

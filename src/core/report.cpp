@@ -47,4 +47,12 @@ int Report::count(Agreement a) const {
   return n;
 }
 
+std::vector<Comparison> Report::differing() const {
+  std::vector<Comparison> out;
+  for (const auto& s : sections)
+    for (const auto& c : s.comparisons)
+      if (c.agreement == Agreement::differs) out.push_back(c);
+  return out;
+}
+
 }  // namespace demcal::core

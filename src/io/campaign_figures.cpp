@@ -17,32 +17,50 @@ namespace {
 
 std::vector<double> vec(const json& j) { return j.get<std::vector<double>>(); }
 
-// A fitted-curve figure of a single-factor sweep (polynomial forms are drawn, others by their points).
+// A single-factor sweep: every run, the replicates' means with their 95 % intervals, the fitted curve
+// with its 95 % confidence band, the measured value with its spread and the inverted value.
 Figure sweep_figure(const json& st, const std::string& dir) {
   LinePlot p;
   p.title = fmt::format("{}: {} against {}", st["test"].get<std::string>(), st["response"].get<std::string>(), st["parameter"].get<std::string>());
   p.xlabel = st["parameter"];
   p.ylabel = fmt::format("{} ({})", st["response"].get<std::string>(), st["unit"].get<std::string>());
-  Series runs{"virtual test", {}, {}, Series::Style::points}, fit{st["fit"], {}, {}, Series::Style::lines};
+  const int replicates = st.value("replicates", 1);
+  Series runs{"runs", {}, {}, Series::Style::small_points};
+  Series means{replicates > 1 ? fmt::format("mean of {} runs, 95 % interval", replicates) : "run", {}, {}, Series::Style::points};
   for (const auto& r : st["runs"]) {
-    runs.x.push_back(r["x"]);
-    runs.y.push_back(r["y"]);
+    means.x.push_back(r["x"]), means.y.push_back(r["y"]);
+    for (double v : r.value("replicates", std::vector<double>{})) runs.x.push_back(r["x"]), runs.y.push_back(v);
+    if (r.contains("ci95")) means.y_low.push_back(r["ci95"][0]), means.y_high.push_back(r["ci95"][1]);
   }
-  const std::vector<double> c = st["coefficients"];
-  const double lo = runs.x.front(), hi = runs.x.back();
-  if (st["form"] == "linear" || st["form"] == "quadratic" || st["form"] == "cubic")
-    for (int k = 0; k <= 50; ++k) {
-      const double x = lo + (hi - lo) * k / 50.0;
-      double y = 0, xp = 1;
-      for (double ck : c) y += ck * xp, xp *= x;
-      fit.x.push_back(x);
-      fit.y.push_back(y);
+  if (means.y_low.size() != means.y.size()) means.y_low.clear(), means.y_high.clear();
+  if (replicates > 1) p.series.push_back(runs);
+  p.series.push_back(means);
+  if (st.contains("curve")) {
+    const json& c = st["curve"];
+    p.series.push_back(Series{"fit: " + st["fit"].get<std::string>(), vec(c["x"]), vec(c["y"]), Series::Style::lines, "lc rgb '#1f77b4'"});
+    if (c["low"].size() == c["x"].size() && !c["x"].empty()) {
+      const std::string band = "lc rgb '#1f77b4' dt 2";
+      p.series.push_back(Series{"fit: 95 % confidence band", vec(c["x"]), vec(c["low"]), Series::Style::lines, band});
+      p.series.push_back(Series{"", vec(c["x"]), vec(c["high"]), Series::Style::lines, band});
     }
-  p.series = {runs};
-  if (!fit.x.empty()) p.series.push_back(fit);
-  p.horizontal_lines = {st["measured"]};
-  p.horizontal_label = "measured";
-  return {plot(p, dir + "/sweep_" + st["test"].get<std::string>()), "Sweep of " + st["parameter"].get<std::string>() + ": runs and fit"};
+  }
+  const double measured = st["measured"], spread = st.value("measured_spread", 0.0);
+  const double x0 = means.x.front(), x1 = means.x.back();
+  if (spread > 0) {
+    const std::string look = "lc rgb '#d62728' dt 4";
+    p.series.push_back(Series{"measured ± spread", {x0, x1}, {measured - spread, measured - spread}, Series::Style::lines, look});
+    p.series.push_back(Series{"", {x0, x1}, {measured + spread, measured + spread}, Series::Style::lines, look});
+  }
+  p.horizontal_lines = {measured};
+  p.horizontal_label = fmt::format("measured {:.4g}", measured);
+  if (st.value("reached", false)) {
+    const json& iv = st["interval"];
+    p.vertical_lines.push_back({st["calibrated"].get<double>(),
+                                iv.is_array() ? fmt::format("calibrated {:.4g} [{:.4g}, {:.4g}]", st["calibrated"].get<double>(), iv[0].get<double>(), iv[1].get<double>())
+                                              : fmt::format("calibrated {:.4g}", st["calibrated"].get<double>())});
+  }
+  return {plot(p, dir + "/sweep_" + st["test"].get<std::string>()),
+          "Sweep of " + st["parameter"].get<std::string>() + ": runs, fit with its 95 % band, measured value and calibrated value"};
 }
 
 // The verification runs by run number, their mean with its 95 % interval, and the measurement with its spread.

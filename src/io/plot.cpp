@@ -55,21 +55,31 @@ std::string plot(const LinePlot& p, const std::string& stem) {
     std::ofstream d(dat);
     for (const auto& s : p.series) {
       d << "# " << s.title << "\n";
-      for (std::size_t i = 0; i < s.x.size(); ++i) d << fmt::format("{:.10g} {:.10g}\n", s.x[i], s.y[i]);
+      const bool bars = !s.y_low.empty();
+      if (bars && (s.y_low.size() != s.y.size() || s.y_high.size() != s.y.size()))
+        throw std::logic_error("plot: series '" + s.title + "' has error bars not matching its points");
+      for (std::size_t i = 0; i < s.x.size(); ++i)
+        d << fmt::format("{:.10g} {:.10g}", s.x[i], s.y[i]) << (bars ? fmt::format(" {:.10g} {:.10g}", s.y_low[i], s.y_high[i]) : "") << "\n";
       d << "\n\n";
     }
   }
-  // The offsets keep the outermost points off the frame.
-  std::string body = fmt::format("set title {}\nset xlabel {}\nset ylabel {}\nset grid\nset key opaque box\n"
+  // The offsets keep the outermost points off the frame; the key goes below the plot, where it hides no point.
+  std::string body = fmt::format("set title {}\nset xlabel {}\nset ylabel {}\nset grid\nset key below box\nset bmargin 7\n"
                                  "set offsets graph 0.05, graph 0.05, graph 0.08, graph 0.08\n",
                                  quoted(p.title), quoted(p.xlabel), quoted(p.ylabel));
   if (p.integer_x) body += "set xtics 1\nset mxtics 1\nset format x '%.0f'\n";
   std::string cmd = "plot ";
   for (std::size_t i = 0; i < p.series.size(); ++i) {
     const auto& s = p.series[i];
-    cmd += fmt::format("{}{} index {} {} {} title {}", i ? ", " : "", quoted(dat), i,
-                       s.style == Series::Style::points ? "with points pt 7 ps 1.3" : "with lines lw 2", s.look, quoted(s.title));
+    const char* how = !s.y_low.empty()                        ? "using 1:2:3:4 with yerrorbars pt 7 ps 1.3 lw 1.5"
+                      : s.style == Series::Style::points       ? "with points pt 7 ps 1.3"
+                      : s.style == Series::Style::small_points ? "with points pt 6 ps 0.8 lc rgb '#888888'"
+                                                               : "with lines lw 2";
+    cmd += fmt::format("{}{} index {} {} {} title {}", i ? ", " : "", quoted(dat), i, how, s.look, quoted(s.title));
   }
+  for (const auto& [x, label] : p.vertical_lines)
+    body += fmt::format("set arrow from {0:.10g}, graph 0 to {0:.10g}, graph 1 nohead dt 3 lw 1.5 lc rgb '#2ca02c'\n"
+                        "set label {1} at {0:.10g}, graph 0.04 left offset 0.5,0 tc rgb '#2ca02c' front\n", x, quoted(label));
   for (double h : p.horizontal_lines)
     cmd += fmt::format(", {:.10g} with lines dt 2 lw 1.5 lc rgb 'black' title {}", h, quoted(p.horizontal_label));
   return render(stem, body + cmd + "\n");

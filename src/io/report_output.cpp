@@ -30,19 +30,34 @@ void write_table(std::ostream& out, const std::vector<std::string>& header,
 }
 }  // namespace
 
+std::vector<std::string> comparison_header() { return {"quantity", "computed", "printed", "difference", "agreement", "note"}; }
+
+std::vector<std::string> comparison_row(const core::Comparison& c) {
+  return {c.quantity, fmt::format("{:.6g}", c.computed), c.printed.value_or("-"),
+          c.agreement == core::Agreement::not_printed ? "-" : fmt::format("{:+.4g}", c.difference), core::to_string(c.agreement), c.note};
+}
+
+std::vector<std::string> difference_header() { return {"quantity", "computed", "printed", "difference"}; }
+
+std::vector<std::string> difference_row(const core::Comparison& c) {
+  return {c.quantity, fmt::format("{:.6g}", c.computed), c.printed.value_or("-"), fmt::format("{:+.4g}", c.difference)};
+}
+
+std::string agreement_headline(const core::Report& report) {
+  if (report.count(core::Agreement::agrees) + report.count(core::Agreement::differs) == 0) return "";
+  return fmt::format("{} values agree with the printed ones at their printed precision, {} differ.",
+                     report.count(core::Agreement::agrees), report.count(core::Agreement::differs));
+}
+
 void write_markdown(const core::Report& report, std::ostream& out) {
   out << "# " << report.title << "\n\n";
-  out << fmt::format("{} values agree with the printed ones at their printed precision, {} differ.\n\n",
-                     report.count(core::Agreement::agrees), report.count(core::Agreement::differs));
+  if (const std::string h = agreement_headline(report); !h.empty()) out << h << "\n\n";
   for (const auto& s : report.sections) {
     out << "## " << s.title << "\n\n";
     if (!s.comparisons.empty()) {
       std::vector<std::vector<std::string>> rows;
-      for (const auto& c : s.comparisons)
-        rows.push_back({c.quantity, fmt::format("{:.6g}", c.computed), c.printed.value_or("-"),
-                        c.agreement == core::Agreement::not_printed ? "-" : fmt::format("{:+.4g}", c.difference),
-                        core::to_string(c.agreement), c.note});
-      write_table(out, {"quantity", "computed", "printed", "difference", "", "note"}, rows);
+      for (const auto& c : s.comparisons) rows.push_back(comparison_row(c));
+      write_table(out, comparison_header(), rows);
     }
     for (const auto& t : s.tables) {
       out << "**" << t.title << "**\n\n";
@@ -51,14 +66,12 @@ void write_markdown(const core::Report& report, std::ostream& out) {
     for (const auto& n : s.notes) out << "- " << n << "\n";
     if (!s.notes.empty()) out << "\n";
   }
+  if (agreement_headline(report).empty()) return;  // nothing was compared with a printed value
   std::vector<std::vector<std::string>> differ;
-  for (const auto& s : report.sections)
-    for (const auto& c : s.comparisons)
-      if (c.agreement == core::Agreement::differs)
-        differ.push_back({c.quantity, fmt::format("{:.6g}", c.computed), *c.printed, fmt::format("{:+.4g}", c.difference)});
+  for (const auto& c : report.differing()) differ.push_back(difference_row(c));
   out << "## Every number that disagrees with the paper\n\n";
   if (differ.empty()) out << "None.\n";
-  else write_table(out, {"quantity", "computed", "printed", "difference"}, differ);
+  else write_table(out, difference_header(), differ);
 }
 
 nlohmann::json to_json(const core::Report& report) {

@@ -96,6 +96,16 @@ void write_walls_vtp(const std::string& path, const dem::System& s, double size,
   finish(out, path);
 }
 
+std::vector<std::string> write_system_snapshot(const std::string& stem, const dem::System& system) {
+  std::vector<std::string> written{stem + ".vtp"};
+  write_particles_vtp(written.back(), system);
+  if (system.mesh_count() > 0) {
+    written.push_back(stem + "_meshes.vtp");
+    write_meshes_vtp(written.back(), system);
+  }
+  return written;
+}
+
 void write_meshes_vtp(const std::string& path, const dem::System& s, VtkFormat format) {
   std::ofstream out = open_for_writing(path);
   std::vector<Vec3> points, point_velocity;

@@ -19,6 +19,7 @@
 #include "demcal/lab/heap_render.hpp"
 #include "demcal/lab/effects.hpp"
 #include "demcal/lab/lab_materials.hpp"
+#include "demcal/lab/snapshot.hpp"
 
 namespace demcal::lab {
 
@@ -373,6 +374,7 @@ Responses ReposeTest::evaluate(const core::ParameterSet& params, const std::vect
   if (!png.empty()) {
     write_png(render_heap_side_view(positions, radii, m).image, png);  // the heap only, as a photo shows it
   }
+  write_snapshot(options.vtk_dir, "repose_heap", sys);  // the whole scene, funnel and pedestal included
 
   Responses out;
   out.values.push_back({"repose_angle", m.mean_angle, "rad"});

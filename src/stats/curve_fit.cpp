@@ -1,8 +1,10 @@
 #include "demcal/stats/curve_fit.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 #include <set>
+#include <vector>
 
 #include "demcal/core/error.hpp"
 
@@ -108,10 +110,16 @@ std::string CurveFit::equation(int digits) const {
     case CurveForm::power: return fmt::format("y = {}·x^{}", g(c[0]), g(c[1]));
     case CurveForm::logarithmic: return fmt::format("y = {} {} {}·ln(x)", g(c[0]), c[1] < 0 ? "-" : "+", g(std::abs(c[1])));
     default: {
-      std::string s = "y = " + g(c[0]);
+      // A term below 1e-9 of the largest over the fitted range is the round-off of a zero: printed as 0.
+      const double x_scale = std::max(std::abs(x_min), std::abs(x_max));
+      std::vector<double> size(static_cast<std::size_t>(c.size()));
+      for (Eigen::Index j = 0; j < c.size(); ++j) size[static_cast<std::size_t>(j)] = std::abs(c[j]) * std::pow(x_scale, static_cast<double>(j));
+      const double largest = *std::max_element(size.begin(), size.end());
+      const auto shown = [&](Eigen::Index j) { return size[static_cast<std::size_t>(j)] < 1e-9 * largest ? 0.0 : c[j]; };
+      std::string s = "y = " + g(shown(0));
       for (Eigen::Index j = 1; j < c.size(); ++j) {
-        s += c[j] < 0 ? " - " : " + ";
-        s += g(std::abs(c[j])) + "x";
+        s += shown(j) < 0 ? " - " : " + ";
+        s += g(std::abs(shown(j))) + "x";
         if (j > 1) s += "^" + std::to_string(j);
       }
       return s;

@@ -77,6 +77,9 @@ struct JointStage {
 struct VerificationStage {
   int replicates = 5;
   std::uint64_t seed_offset = 1000;  // verification seeds are seed + offset + r: new seeds
+  // Set by the caller, not read from the config: each run made (not taken from the store) leaves its
+  // snapshots (a repose heap's side view and VTK) in <snapshot_dir>/<test>-seed-<seed>; empty: none.
+  std::string snapshot_dir;
 };
 
 struct CampaignConfig {

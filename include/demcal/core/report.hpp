@@ -41,6 +41,7 @@ struct Report {
   std::string title;
   std::vector<ReportSection> sections;
   int count(Agreement a) const;
+  std::vector<Comparison> differing() const;  // every comparison that differs, in section order
 };
 
 }  // namespace demcal::core

@@ -10,8 +10,9 @@ namespace demcal::io {
 struct Series {
   std::string title;
   std::vector<double> x, y;
-  enum class Style { points, lines } style = Style::lines;
+  enum class Style { points, lines, small_points } style = Style::lines;
   std::string look;  // extra gnuplot style, e.g. "lc rgb '#1f77b4' dt 2": series drawn as one pair share it
+  std::vector<double> y_low, y_high;  // non-empty (as long as y): points drawn with these error bars
 };
 
 struct LinePlot {
@@ -19,6 +20,7 @@ struct LinePlot {
   std::vector<Series> series;
   std::vector<double> horizontal_lines;  // e.g. a measured target value
   std::string horizontal_label;
+  std::vector<std::pair<double, std::string>> vertical_lines;  // e.g. the calibrated value, labelled at the top
   bool integer_x = false;                // x counts something (a run number): whole-number ticks only
 };
 

@@ -36,6 +36,10 @@ void write_walls_vtp(const std::string& path, const dem::System& system, double 
 // repeated on each of its triangles).
 void write_meshes_vtp(const std::string& path, const dem::System& system, VtkFormat format = VtkFormat::binary);
 
+// One state of a system for ParaView: <stem>.vtp (its particles) and, when it has meshes,
+// <stem>_meshes.vtp; returns the paths written (lab::SnapshotWriter's form).
+std::vector<std::string> write_system_snapshot(const std::string& stem, const dem::System& system);
+
 // A ParaView .pvd collection: one DataSet entry per snapshot with its simulated time. The file is
 // rewritten on every add(), so a run stopped part way still leaves a readable collection.
 class PvdCollection {
