@@ -85,7 +85,7 @@ demcal_module(dem   DEPS demcal_core OpenMP::OpenMP_CXX)
 # libm call that would set it, in the hottest loop. Values are unchanged (IEEE sqrt either way).
 target_compile_options(demcal_dem PRIVATE -fno-math-errno)
 demcal_module(lab   DEPS demcal_dem)
-demcal_module(stats DEPS demcal_core GSL::gsl)
+demcal_module(stats DEPS demcal_core GSL::gsl NLopt::nlopt)
 demcal_module(doe   DEPS demcal_stats)
 demcal_module(calib DEPS demcal_doe demcal_lab NLopt::nlopt SQLite::SQLite3)
 demcal_module(io    DEPS demcal_calib)
