@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include "demcal/core/error.hpp"
 #include "demcal/core/json_field.hpp"
 #include "demcal/core/parameter_set.hpp"
+#include "demcal/stats/power.hpp"
 #include <unistd.h>
 
 using namespace demcal;
@@ -342,6 +344,67 @@ TEST_CASE("a multi-factor surface inversion reports each factor's range over the
   CHECK(s["calibrated_coded"].size() == 3);
   CHECK(s["coefficients"].size() == 10);
   CHECK(s["measured"].get<double>() == doctest::Approx(41.69));
+}
+
+TEST_CASE("noise-aware screening: the centre's noise sets the replicates; effects come with intervals holding the truth") {
+  auto j = core::read_json_file(std::string(DEMCAL_SOURCE_DIR) + "/data/campaigns/identity.json", "config");
+  // The identity repose response has noise sd 0.1 deg; an effect of 0.12 deg needs 2-3 replicates of 13 runs.
+  j["screening"]["effect_of_interest"] = 0.12;
+  j["screening"]["max_replicates"] = 6;
+  const auto config = calib::campaign_from_json(j);
+  const auto result = calib::run_campaign(config, [&](const std::vector<calib::RunRequest>& r) {
+    return calib::run_plainly(r, calib::campaign_test_factory(config));
+  });
+  const json& noise = result.summary["screening_noise"];
+  const double sd = noise["sd"];
+  const int reps = noise["replicates"];
+  MESSAGE("centre noise sd ", sd, " deg: ", reps, " replicates, power ", noise["power"].get<double>());
+  CHECK(sd > 0.03);
+  CHECK(sd < 0.3);
+  const stats::ScreeningDesignSize size{12, 1, 7};
+  CHECK(reps == stats::replicates_for_power(size, 0.12, sd, 0.05, 0.8, 6).replicates);
+  CHECK(noise["power"].get<double>() >= 0.8);
+  CHECK(reps >= 2);
+  const json& sc = result.summary["screening"];
+  CHECK(sc["y"].size() == static_cast<std::size_t>(13 * reps));
+  CHECK(sc["replicates"] == reps);
+  // The true effects, f(high) − f(low) of the identity function in each factor, in degrees.
+  const json& id = j["identity_tests"]["repose"];
+  for (std::size_t f = 0; f < 7; ++f) {
+    const double lo = j["screening"]["factors"][f]["low"], hi = j["screening"]["factors"][f]["high"];
+    const double lin = id["linear"][f], quad = id["quadratic"][f];
+    const double truth = (lin * (hi - lo) + quad * (hi * hi - lo * lo)) / deg;
+    const json& e = sc["effects"][f];
+    CAPTURE(e["factor"].get<std::string>());
+    const double lo95 = e["ci95"][0], hi95 = e["ci95"][1], est = e["effect"];
+    // Four standard errors (the 95 % half-width is t·se with t ≈ 2.1): a miss would be an error, not luck.
+    CHECK(std::abs(est - truth) < hi95 - lo95);
+    CHECK(lo95 < est);
+    CHECK(est < hi95);
+  }
+  CHECK(sc["detection"]["detectable_effect"].get<double>() > 0);
+  // Factors without an effect stay at their range's centre and are marked so, the others are not.
+  const auto unidentified = result.summary["not_identified"].get<std::vector<std::string>>();
+  CHECK(std::count(unidentified.begin(), unidentified.end(), "powder-steel.restitution") == 1);
+  CHECK(std::count(unidentified.begin(), unidentified.end(), "powder-powder.surface_energy") == 0);
+}
+
+TEST_CASE("noise-aware screening: conflicting or orphaned settings are refused, naming the field") {
+  auto j = core::read_json_file(std::string(DEMCAL_SOURCE_DIR) + "/data/campaigns/identity.json", "config");
+  auto both = j;
+  both["screening"]["effect_of_interest"] = 1.0;
+  both["screening"]["replicates"] = 2;
+  CHECK_THROWS_WITH_AS(calib::campaign_from_json(both), doctest::Contains("screening.replicates"), core::InputError);
+  auto orphan = j;
+  orphan["screening"]["noise_sd"] = 1.0;
+  CHECK_THROWS_WITH_AS(calib::campaign_from_json(orphan), doctest::Contains("screening.noise_sd"), core::InputError);
+  auto zero = j;
+  zero["screening"]["effect_of_interest"] = 0.0;
+  CHECK_THROWS_WITH_AS(calib::campaign_from_json(zero), doctest::Contains("screening.effect_of_interest"), core::InputError);
+  auto weak = j;
+  weak["screening"]["effect_of_interest"] = 1.0;
+  weak["screening"]["power"] = 1.0;
+  CHECK_THROWS_WITH_AS(calib::campaign_from_json(weak), doctest::Contains("screening.power"), core::InputError);
 }
 
 TEST_CASE("verification: the runs' mean with its 95 % t interval, and its agreement with the measurement's spread") {

@@ -115,7 +115,8 @@ CampaignConfig campaign_from_json(const json& j) {
   }
   if (j.contains("screening")) {
     const json& s = j["screening"];
-    check_keys(s, "screening", {"test", "factors", "runs", "center_points", "alpha", "measured", "enabled"});
+    check_keys(s, "screening", {"test", "factors", "runs", "center_points", "alpha", "measured", "enabled", "replicates",
+                                "effect_of_interest", "noise_sd", "power", "noise_replicates", "max_replicates"});
     c.screening.enabled = get<bool>(s, "enabled", "screening", true);
     c.screening.test = required_text(s, "test", "screening");
     if (!s.contains("factors")) throw InputError("screening.factors", "is required");
@@ -130,6 +131,28 @@ CampaignConfig campaign_from_json(const json& j) {
     core::require_in_range("screening.alpha", c.screening.alpha, 1e-6, 0.5);
     if (!s.contains("measured")) throw InputError("screening.measured", "is required");
     c.screening.measured = measurement_from(s["measured"], "screening.measured");
+    ScreeningStage& sc = c.screening;
+    sc.replicates = get<int>(s, "replicates", "screening", 1);
+    core::require_in_range("screening.replicates", static_cast<long long>(sc.replicates), 1, 100);
+    if (s.contains("effect_of_interest")) {
+      sc.effect_of_interest = get<double>(s, "effect_of_interest", "screening", 0.0);
+      core::require_in_range("screening.effect_of_interest", *sc.effect_of_interest, 1e-12, 1e12);
+      if (s.contains("replicates"))
+        throw InputError("screening.replicates", "give either replicates or effect_of_interest (which chooses them), not both");
+    }
+    if (s.contains("noise_sd")) {
+      sc.noise_sd = get<double>(s, "noise_sd", "screening", 0.0);
+      core::require_in_range("screening.noise_sd", *sc.noise_sd, 1e-12, 1e12);
+    }
+    for (const char* key : {"noise_sd", "power", "noise_replicates", "max_replicates"})
+      if (s.contains(key) && !sc.effect_of_interest)
+        throw InputError(fmt::format("screening.{}", key), "is used only with screening.effect_of_interest, which is not given");
+    sc.power = get<double>(s, "power", "screening", 0.8);
+    core::require_in_range("screening.power", sc.power, 0.05, 0.999);
+    sc.noise_replicates = get<int>(s, "noise_replicates", "screening", 4);
+    core::require_in_range("screening.noise_replicates", static_cast<long long>(sc.noise_replicates), 2, 100);
+    sc.max_replicates = get<int>(s, "max_replicates", "screening", 8);
+    core::require_in_range("screening.max_replicates", static_cast<long long>(sc.max_replicates), 1, 100);
   } else {
     c.screening.enabled = false;
   }

@@ -20,6 +20,7 @@
 #include "demcal/core/report.hpp"
 #include "demcal/doe/coding.hpp"
 #include "demcal/stats/anova.hpp"
+#include "demcal/stats/power.hpp"
 #include "demcal/stats/response_model.hpp"
 #include "demcal/stats/uncertainty.hpp"
 
@@ -67,6 +68,8 @@ struct Chain {
   // The stages, one file each.
   void single_factor(const SingleFactorStage& st);  // campaign_single_factor.cpp
   void screening_and_surface();                     // campaign_screening.cpp
+  // Replicates per screening run: the config's, or the power's for its effect of interest (campaign_noise.cpp).
+  int screening_replicates(const doe::Coding& coding, const stats::ScreeningDesignSize& size);
   void joint();                                     // campaign_joint.cpp
 
   // Verification runs with new seeds (campaign_verification.cpp).

@@ -63,13 +63,19 @@ core::Interval confidence_interval(const stats::InverseUncertainty& u, Eigen::In
 
 // One table of every calibrated parameter with its uncertainty and interval.
 void Chain::calibrated_table() {
-  core::ReportTable t{"Calibrated parameters", {"parameter", "value", "unit", "u", "interval", "interval kind", "stage"}, {}};
+  core::ReportTable t{"Calibrated parameters", {"parameter", "value", "unit", "u", "interval", "interval kind", "identified", "stage"}, {}};
+  json not_identified = json::array();
   for (const auto& p : current.parameters) {
     if (p.source != "calibrated") continue;
+    // A screened factor that was not significant, or a sweep that never ran, keeps its range's centre:
+    // the data said nothing about it, and the value must not be read as calibrated.
+    const bool centre = p.stage == "screening centre" || p.stage.starts_with("sweep centre");
+    if (centre) not_identified.push_back(p.name);
     t.rows.push_back({p.name, fixed(p.value), p.unit, p.uncertainty ? fixed(*p.uncertainty, 3) : "",
                       p.interval ? fmt::format("[{}, {}]", fixed(p.interval->low), fixed(p.interval->high)) : "",
-                      p.interval ? p.interval->kind : "", p.stage});
+                      p.interval ? p.interval->kind : "", centre ? "NO: left at its range's centre" : "yes", p.stage});
   }
+  result.summary["not_identified"] = not_identified;
   result.report.sections.push_back({"Calibrated parameters", {}, {t},
                                     {"u is one standard uncertainty (first order: measurement spread and the fit's standard error at the "
                                      "solution, propagated through the fitted response's slope); a confidence interval is the estimate "

@@ -11,6 +11,7 @@
 #include "demcal/doe/path.hpp"
 #include "demcal/doe/response_surface.hpp"
 #include "demcal/stats/distributions.hpp"
+#include "demcal/stats/sample_summary.hpp"
 
 namespace demcal::calib::detail {
 
@@ -23,28 +24,47 @@ void Chain::screening_and_surface() {
   for (std::size_t f = 0; f < coding.size(); ++f)
     set(coding.factor(f).name, coding.centre(f), "screening centre", coding.factor(f).low, coding.factor(f).high);
 
-  // Stage 2: Plackett–Burman.
+  // Stage 2: Plackett–Burman, each run replicated as the noise demands (campaign_noise.cpp). Replicate j
+  // of every run takes seed + j (design_requests: a repeated point takes the next seed).
   const doe::Design pb = doe::plackett_burman(coding, sc.runs, sc.center_points);
-  say("screening", fmt::format("{} Plackett-Burman runs of {}", pb.runs(), sc.test));
-  const auto pb_requests = design_requests(sc.test, coding, pb.natural());
+  const auto n_pb = static_cast<Eigen::Index>(pb.runs());
+  const stats::ScreeningDesignSize size{static_cast<int>(n_pb) - sc.center_points, sc.center_points, static_cast<int>(coding.size())};
+  const int reps = screening_replicates(coding, size);
+  const Eigen::MatrixXd pb_coded = pb.coded().replicate(reps, 1), pb_natural = pb.natural().replicate(reps, 1);
+  say("screening", fmt::format("{} Plackett-Burman runs of {} ({} replicate(s) of {})", pb_coded.rows(), sc.test, reps, n_pb));
+  const auto pb_requests = design_requests(sc.test, coding, pb_natural);
   const auto y_pb = run_batch(pb_requests, response, per_si);
   const Eigen::VectorXd ypb = Eigen::Map<const Eigen::VectorXd>(y_pb.data(), static_cast<Eigen::Index>(y_pb.size()));
   const auto names = coding.names();
-  const auto fm = stats::fit(stats::ResponseModel::of_order(names, stats::ModelOrder::linear), pb.coded(), ypb);
+  const auto fm = stats::fit(stats::ResponseModel::of_order(names, stats::ModelOrder::linear), pb_coded, ypb);
   const auto a = stats::anova(fm);
   std::vector<std::size_t> significant;
-  core::ReportTable runs_table{"Plackett-Burman runs", {}, {}};
+  core::ReportTable runs_table{reps > 1 ? fmt::format("Plackett-Burman runs (mean and sd of {} replicates each)", reps) : "Plackett-Burman runs", {}, {}};
   runs_table.header.push_back("run");
   for (const auto& n : names) runs_table.header.push_back(n);
   runs_table.header.push_back(fmt::format("{} ({})", response, sc.measured.unit));
+  if (reps > 1) runs_table.header.push_back("sd");
   const Eigen::MatrixXd nat = pb.natural();
-  for (Eigen::Index r = 0; r < nat.rows(); ++r) {
+  for (Eigen::Index r = 0; r < n_pb; ++r) {
     std::vector<std::string> row{std::to_string(r + 1)};
     for (Eigen::Index f = 0; f < nat.cols(); ++f) row.push_back(fixed(nat(r, f)));
-    row.push_back(fixed(ypb[r]));
+    std::vector<double> reps_y;
+    for (int j = 0; j < reps; ++j) reps_y.push_back(ypb[r + j * n_pb]);
+    if (reps > 1) {
+      const auto sm = stats::summarize_sample(reps_y);
+      row.push_back(fixed(sm.mean)), row.push_back(fixed(sm.sd, 3));
+    } else {
+      row.push_back(fixed(reps_y[0]));
+    }
     runs_table.rows.push_back(row);
   }
-  core::ReportTable effects{"Screening ANOVA (first-order model, coded units)", {"factor", "effect (2b)", "F", "p", "significant"}, {}};
+  // Every effect has the same standard error (the design is orthogonal): its t interval, the
+  // ANOVA's significance limit on |effect| and, for the Pareto chart, Lenth's, which needs no df.
+  const double se_effect = 2 * fm.standard_errors[fm.model.find_term(stats::Term{{0}, false})];
+  const double t_crit = fm.df_residual > 0 ? stats::t_quantile(1 - sc.alpha / 2, fm.df_residual) : std::numeric_limits<double>::quiet_NaN();
+  const double t_limit = std::isfinite(se_effect) ? t_crit * se_effect : std::numeric_limits<double>::quiet_NaN();
+  core::ReportTable effects{"Screening ANOVA (first-order model, coded units)",
+                            {"factor", fmt::format("effect (2b, {})", sc.measured.unit), "95 % interval", "F", "p", "significant"}, {}};
   json eff = json::array();
   Eigen::VectorXd b(static_cast<Eigen::Index>(coding.size()));
   for (std::size_t f = 0; f < coding.size(); ++f) {
@@ -53,8 +73,11 @@ void Chain::screening_and_surface() {
     const auto& row = a.terms[f];
     const bool sig = std::isfinite(row.p) && row.p < sc.alpha;
     if (sig) significant.push_back(f);
-    effects.rows.push_back({names[f], fixed(2 * coef), fixed(row.f), fixed(row.p, 3), sig ? "yes" : "no"});
-    eff.push_back({{"factor", names[f]}, {"effect", 2 * coef}, {"p", std::isfinite(row.p) ? json(row.p) : json(nullptr)}, {"significant", sig}});
+    const double lo = 2 * coef - t_limit, hi = 2 * coef + t_limit;
+    effects.rows.push_back({names[f], fixed(2 * coef), std::isfinite(t_limit) ? fmt::format("{} to {}", fixed(lo), fixed(hi)) : "-",
+                            fixed(row.f), fixed(row.p, 3), sig ? "yes" : "no"});
+    eff.push_back({{"factor", names[f]}, {"effect", 2 * coef}, {"p", std::isfinite(row.p) ? json(row.p) : json(nullptr)}, {"significant", sig},
+                   {"ci95", std::isfinite(t_limit) ? json::array({lo, hi}) : json(nullptr)}});
   }
   std::sort(significant.begin(), significant.end(), [&](std::size_t i, std::size_t j) { return std::abs(b[static_cast<Eigen::Index>(i)]) > std::abs(b[static_cast<Eigen::Index>(j)]); });
   std::string sig_names;
@@ -63,16 +86,28 @@ void Chain::screening_and_surface() {
                                     {fmt::format("Significant at alpha = {} (by |effect|): {}. R^2 = {:.4f}; the others stay at "
                                                  "the centre of their ranges.", sc.alpha, sig_names.empty() ? "none" : sig_names, a.r2),
                                      seed_note(pb_requests)}});
-  // Significance limits on |effect| for the Pareto chart: the ANOVA's (t on the residual df, the
-  // design orthogonal so every effect has the same standard error) and Lenth's, which needs none.
-  const double se_effect = 2 * fm.standard_errors[fm.model.find_term(stats::Term{{0}, false})];
-  const double t_limit = fm.df_residual > 0 && std::isfinite(se_effect) ? stats::t_quantile(1 - sc.alpha / 2, fm.df_residual) * se_effect
-                                                                        : std::numeric_limits<double>::quiet_NaN();
+  // What this screening could see, from its own residual scatter: a reader of "not significant"
+  // needs to know how large an effect that rules out.
+  json detect = nullptr;
+  if (fm.df_residual > 0 && fm.sse > 0) {
+    const double rmse = std::sqrt(fm.sse / fm.df_residual);
+    const auto p = stats::screening_power(size, reps, sc.effect_of_interest.value_or(0.0), rmse, sc.alpha, sc.power);
+    detect = {{"residual_sd", rmse}, {"power", sc.power}, {"detectable_effect", p.detectable_effect}, {"df", fm.df_residual}};
+    std::string note = fmt::format("From the residual sd {} {} ({} df): an effect of {} {} or more is detected with power {} at alpha = {}.",
+                                   fixed(rmse, 3), sc.measured.unit, fm.df_residual, fixed(p.detectable_effect, 3), sc.measured.unit,
+                                   sc.power, sc.alpha);
+    if (sc.effect_of_interest) {
+      note += fmt::format(" The effect of interest, {} {}, had power {:.2f}.", fixed(*sc.effect_of_interest), sc.measured.unit, p.power);
+      detect["power_at_effect_of_interest"] = p.power;
+    }
+    result.report.sections.back().notes.push_back(note);
+  }
   const auto lenth = stats::lenth_analysis(fm);
   result.summary["screening"] = {{"effects", eff}, {"significant", json::array()}, {"r2", a.r2}, {"y", y_pb},
-                                 {"response", response}, {"unit", sc.measured.unit}, {"alpha", sc.alpha},
+                                 {"response", response}, {"unit", sc.measured.unit}, {"alpha", sc.alpha}, {"replicates", reps},
                                  {"t_limit", std::isfinite(t_limit) ? json(t_limit) : json(nullptr)},
-                                 {"lenth_me", std::isfinite(lenth.margin_of_error) ? json(lenth.margin_of_error) : json(nullptr)}};
+                                 {"lenth_me", std::isfinite(lenth.margin_of_error) ? json(lenth.margin_of_error) : json(nullptr)},
+                                 {"detection", detect}};
   for (auto f : significant) result.summary["screening"]["significant"].push_back(names[f]);
   say("screening", "significant: " + (sig_names.empty() ? std::string("none") : sig_names));
   if (significant.empty()) {
@@ -93,11 +128,16 @@ void Chain::screening_and_surface() {
     po.moving = moving;
     const doe::Design path = doe::steepest_path(coding, b, po);
     say("steepest ascent", fmt::format("{} runs along the path", path.runs()));
-    const auto path_requests = design_requests(sc.test, coding, path.natural());
-    const auto y_path = run_batch(path_requests, response, per_si);
+    // As many replicates per step as the screening's runs had, averaged per step.
+    const auto n_steps = static_cast<Eigen::Index>(path.runs());
+    const auto path_requests = design_requests(sc.test, coding, path.natural().replicate(reps, 1));
+    const auto y_path_all = run_batch(path_requests, response, per_si);
+    std::vector<double> y_path(static_cast<std::size_t>(n_steps), 0.0);
+    for (std::size_t k = 0; k < y_path_all.size(); ++k) y_path[k % y_path.size()] += y_path_all[k] / reps;
     Eigen::Index best = 0;
     double gap = INFINITY;
-    core::ReportTable t{fmt::format("Steepest {} path (coded step {} on the largest effect)", po.ascent ? "ascent" : "descent", po.step), {"step"}, {}};
+    core::ReportTable t{fmt::format("Steepest {} path (coded step {} on the largest effect{})", po.ascent ? "ascent" : "descent", po.step,
+                                    reps > 1 ? fmt::format("; mean of {} replicates per step", reps) : ""), {"step"}, {}};
     for (auto f : significant) t.header.push_back(names[f]);
     t.header.push_back(fmt::format("{} ({})", response, sc.measured.unit));
     const Eigen::MatrixXd pn = path.natural();

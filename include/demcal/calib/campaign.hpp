@@ -44,6 +44,14 @@ struct ScreeningStage {
   double alpha = 0.05;              // significance level of the ANOVA F tests
   Measurement measured;
   bool enabled = true;
+  // Runs per design point (seeds seed, seed + 1, ...: common random numbers per replicate), or, with
+  // an effect of interest [the measurement's unit], the fewest (up to max_replicates) that detect an
+  // effect of that size with probability `power` at level alpha against the noise: noise_sd if
+  // stated, else the sd of noise_replicates runs at the centre of the screened box.
+  int replicates = 1;
+  std::optional<double> effect_of_interest, noise_sd;  // display units of `measured`
+  double power = 0.8;
+  int noise_replicates = 4, max_replicates = 8;
 };
 
 struct AscentStage {
