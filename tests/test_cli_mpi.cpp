@@ -83,7 +83,9 @@ TEST_CASE("calibrate under mpirun -np 2: the serial result, each run stored once
   REQUIRE_MESSAGE(resumed.code == 0, resumed.output);
   CHECK(values(dir / "mpi" / "parameters.json") == expected);
   CHECK(mpi_store.count() == serial_store.count());
-  for (const auto& r : read_json(dir / "mpi" / "summary.json").at("execution").at("ranks")) CHECK(r.at("runs_executed") == 0);
+  // The summary is kept in a variable: a range-for over .at() of a temporary reads freed memory.
+  const auto resumed_summary = read_json(dir / "mpi" / "summary.json");
+  for (const auto& r : resumed_summary.at("execution").at("ranks")) CHECK(r.at("runs_executed") == 0);
   fs::remove_all(dir);
 }
 

@@ -80,7 +80,8 @@ fs::path fresh_dir(const std::string& name) { return test_support::fresh_dir("bo
 
 // The first point of a .vtp's <Points> array (ASCII or binary).
 Eigen::Vector3d first_point(const std::string& vtp) {
-  const auto& points = test_support::vtk_array(test_support::read_vtk_arrays(vtp), "position");
+  const auto arrays = test_support::read_vtk_arrays(vtp);  // kept: vtk_array returns a reference into it
+  const auto& points = test_support::vtk_array(arrays, "position");
   REQUIRE(points.bits.size() >= 3);
   return {points.number(0), points.number(1), points.number(2)};
 }
