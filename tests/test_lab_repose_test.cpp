@@ -140,7 +140,8 @@ TEST_CASE("repose test: a heap forms on the plate with a plausible angle; the si
 }
 
 TEST_CASE("repose test: a run can stop once the measured angle has settled, and it records the settling") {
-  // Kinetic-energy rest made unreachable (1e-20 J): without the angle rule the run would go to its 1.5 s limit.
+  // Kinetic-energy rest made unreachable (1e-40 J; a type C heap reached 7e-21 J in the sanitizer's build):
+  // without the angle rule the run would go to its 1.5 s limit.
   // Type C rolling (a damping ratio on both powder pairs), since a heap under the constant torque of type A
   // creeps by degrees per second and never settles (experiments/test-precision/README.md).
   auto params = test_parameters(0.35, 0.0);
@@ -154,7 +155,7 @@ TEST_CASE("repose test: a run can stop once the measured angle has settled, and 
     params.set(p);
   }
   auto c = tiny_config();
-  c.rest_kinetic_energy = 1e-20;
+  c.rest_kinetic_energy = 1e-40;
   c.rest_angle_window = 0.2;
   c.rest_angle_tolerance = 1 * deg;
   RunOptions o;
