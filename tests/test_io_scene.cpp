@@ -24,6 +24,7 @@
 #include "demcal/io/scene_motion.hpp"
 #include "demcal/io/scene_run.hpp"
 #include "demcal/io/vtk_output.hpp"
+#include "scene_fixture.hpp"
 #include "support.hpp"
 
 using nlohmann::json;
@@ -34,18 +35,8 @@ namespace {
 
 // A sphere of radius 5 mm at z = 30 mm above a floor, and a second, fixed one in the air far away.
 json drop_scene() {
-  return json::parse(R"({
-    "schema": "demcal.scene/1",
+  return test_support::glass_and_steel_scene(R"({
     "name": "test-drop",
-    "materials": [
-      {"name": "glass", "shear_modulus": 1e7, "poisson_ratio": 0.25, "density": 2500},
-      {"name": "steel", "shear_modulus": 7e10, "poisson_ratio": 0.3, "density": 7800}
-    ],
-    "interactions": [
-      {"pair": ["glass", "glass"], "restitution": 0.5, "static_friction": 0.4},
-      {"pair": ["steel", "glass"], "restitution": 0.3, "static_friction": 0.3},
-      {"pair": ["steel", "steel"], "restitution": 0.5, "static_friction": 0.3}
-    ],
     "particles": [
       {"position": [0, 0, 0.03], "radius": 0.005, "material": "glass"},
       {"position": [0.1, 0, 0.03], "radius": 0.004, "material": "glass", "fixed": true}

@@ -15,6 +15,7 @@
 #include "demcal/io/scene.hpp"
 #include "demcal/io/scene_run.hpp"
 #include "demcal/io/vtk_output.hpp"
+#include "scene_fixture.hpp"
 #include "support.hpp"
 #include "vtk_reader.hpp"
 
@@ -35,17 +36,7 @@ fs::path fresh_dir(const std::string& name) { return test_support::fresh_dir("ou
 // Sphere 0 and clump 0 fall freely, spinning, from 0.5 m; sphere 1 and clump 1 start 0.1 mm above a
 // floor and settle on it.
 json tracking_scene() {
-  return json::parse(R"({
-    "schema": "demcal.scene/1",
-    "materials": [
-      {"name": "glass", "shear_modulus": 1e7, "poisson_ratio": 0.25, "density": 2500},
-      {"name": "steel", "shear_modulus": 7e10, "poisson_ratio": 0.3, "density": 7800}
-    ],
-    "interactions": [
-      {"pair": ["glass", "glass"], "restitution": 0.5, "static_friction": 0.4},
-      {"pair": ["steel", "glass"], "restitution": 0.3, "static_friction": 0.3},
-      {"pair": ["steel", "steel"], "restitution": 0.5, "static_friction": 0.3}
-    ],
+  return test_support::glass_and_steel_scene(R"({
     "particles": [
       {"position": [0, 0, 0.5], "radius": 0.005, "material": "glass", "angular_velocity": [3, -2, 30]},
       {"position": [0.05, 0, 0.0051], "radius": 0.005, "material": "glass"}

@@ -140,8 +140,8 @@ TEST_CASE("repose test: a heap forms on the plate with a plausible angle; the si
 }
 
 TEST_CASE("repose test: a run can stop once the measured angle has settled, and it records the settling") {
-  // Kinetic-energy rest made unreachable (1e-40 J; a type C heap reached 7e-21 J in the sanitizer's build):
-  // without the angle rule the run would go to its 1.5 s limit.
+  // Kinetic-energy rest made unreachable (1e-40 J, far below what a damped heap reaches in the run's
+  // 1.5 s, whatever the compiler's flags): without the angle rule the run would go to its limit.
   // Type C rolling (a damping ratio on both powder pairs), since a heap under the constant torque of type A
   // creeps by degrees per second and never settles (experiments/test-precision/README.md).
   auto params = test_parameters(0.35, 0.0);

@@ -26,12 +26,13 @@ int Chain::screening_replicates(const doe::Coding& coding, const stats::Screenin
     for (std::size_t f = 0; f < coding.size(); ++f) centre.col(static_cast<Eigen::Index>(f)).setConstant(coding.centre(f));
     say("screening noise", fmt::format("{} runs of {} at the centre of the screened box", sc.noise_replicates, sc.test));
     const auto reqs = design_requests(sc.test, coding, centre);
-    y = run_batch(reqs, response_of(sc.test), sc.measured.per_si);
+    const std::string response = response_of(sc.test);
+    y = run_batch(reqs, response, sc.measured.per_si);
     const stats::SampleSummary sm = stats::summarize_sample(y);
     sd = sm.sd;
     how = fmt::format("from {} runs at the centre of the screened box: mean {} {}, 95 % interval {} to {}", y.size(), fixed(sm.mean), unit,
                       fixed(sm.ci_low), fixed(sm.ci_high));
-    core::ReportTable t{"Runs at the centre (noise)", {"seed", fmt::format("{} ({})", response_of(sc.test), unit)}, {}};
+    core::ReportTable t{"Runs at the centre (noise)", {"seed", fmt::format("{} ({})", response, unit)}, {}};
     for (std::size_t k = 0; k < y.size(); ++k) t.rows.push_back({std::to_string(reqs[k].options.seed), fixed(y[k])});
     sec.tables.push_back(t);
     sec.notes.push_back(seed_note(reqs));

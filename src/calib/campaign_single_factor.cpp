@@ -46,15 +46,16 @@ void Chain::single_factor(const SingleFactorStage& st) {
   const stats::CurveFit fit = stats::fit_curve(x, y, form);
   const double target = st.measured.value * st.measured.per_si;
   const auto roots = stats::invert_curve(fit, target);
+  const double lo = x.minCoeff(), hi = x.maxCoeff();  // the swept range
   // The fitted curve and its 95 % confidence band (of the fitted mean), for the sweep's figure.
   json curve{{"x", json::array()}, {"y", json::array()}, {"low", json::array()}, {"high", json::array()}};
   const double t = fit.df_residual > 0 ? stats::t_quantile(0.975, fit.df_residual) : std::numeric_limits<double>::quiet_NaN();
   for (int k = 0; k <= 50; ++k) {
-    const double xk = x.minCoeff() + (x.maxCoeff() - x.minCoeff()) * k / 50.0, yk = fit.evaluate(xk), half = t * fit.prediction_se(xk);
+    const double xk = lo + (hi - lo) * k / 50.0, yk = fit.evaluate(xk), half = t * fit.prediction_se(xk);
     curve["x"].push_back(xk), curve["y"].push_back(yk);
     if (std::isfinite(half)) curve["low"].push_back(yk - half), curve["high"].push_back(yk + half);
   }
-  const double lo = x.minCoeff(), hi = x.maxCoeff(), mid = 0.5 * (lo + hi);
+  const double mid = 0.5 * (lo + hi);
   double chosen = mid;
   std::string how, uncertainty_note;
   std::optional<double> u_x;

@@ -39,17 +39,21 @@ void check_points(const Eigen::MatrixXd& x, const Eigen::VectorXd& y) {
   if (!x.allFinite() || !y.allFinite()) throw core::InputError("gp points", "every x and y must be a finite number");
 }
 
+// ln L from K's Cholesky factor: the constant by GLS, the quadratic form and ln|K| = 2 Σ ln L_ii.
+double log_likelihood_of(const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::VectorXd& y) {
+  const Eigen::VectorXd ones = Eigen::VectorXd::Ones(y.size());
+  const double mu = ones.dot(llt.solve(y)) / ones.dot(llt.solve(ones));
+  const Eigen::VectorXd r = y - mu * ones;
+  const double log_det = 2 * llt.matrixLLT().diagonal().array().log().sum();
+  return -0.5 * r.dot(llt.solve(r)) - 0.5 * log_det - 0.5 * static_cast<double>(y.size()) * std::log(2 * std::numbers::pi);
+}
+
 }  // namespace
 
 double gp_log_likelihood(const Eigen::MatrixXd& x, const Eigen::VectorXd& y, const GpHyperparameters& h) {
   const Eigen::LLT<Eigen::MatrixXd> llt(covariance(x, h));
   if (llt.info() != Eigen::Success) return -std::numeric_limits<double>::infinity();
-  const Eigen::VectorXd ones = Eigen::VectorXd::Ones(y.size());
-  const Eigen::VectorXd k1 = llt.solve(ones), ky = llt.solve(y);
-  const double mu = ones.dot(ky) / ones.dot(k1);
-  const Eigen::VectorXd r = y - mu * ones;
-  const double log_det = 2 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
-  return -0.5 * r.dot(llt.solve(r)) - 0.5 * log_det - 0.5 * static_cast<double>(y.size()) * std::log(2 * std::numbers::pi);
+  return log_likelihood_of(llt, y);
 }
 
 GaussianProcess GaussianProcess::with(const Eigen::MatrixXd& x, const Eigen::VectorXd& y, const GpHyperparameters& h) {
@@ -66,7 +70,7 @@ GaussianProcess GaussianProcess::with(const Eigen::MatrixXd& x, const Eigen::Vec
   gp.ones_k_ones_ = ones.dot(gp.ones_solved_);
   gp.mu_ = ones.dot(gp.chol_.solve(y)) / gp.ones_k_ones_;
   gp.alpha_ = gp.chol_.solve(y - gp.mu_ * ones);
-  gp.log_likelihood_ = gp_log_likelihood(x, y, h);
+  gp.log_likelihood_ = log_likelihood_of(gp.chol_, y);
   return gp;
 }
 
