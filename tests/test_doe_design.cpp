@@ -82,3 +82,29 @@ TEST_CASE("design construction and run order are validated") {
   d.set_run_order({2, 0, 1}, std::nullopt);
   CHECK(d.run_order() == std::vector<std::size_t>{2, 0, 1});
 }
+
+TEST_CASE("latin hypercube: one point per slice of every factor, repeatable by seed, spread better than one random draw") {
+  const Coding c({{"a", 0, 1, "-"}, {"b", 10, 20, "-"}, {"c", -1, 1, "-"}});
+  const Design d = latin_hypercube(c, 8, 3);
+  REQUIRE(d.runs() == 8);
+  for (Eigen::Index f = 0; f < 3; ++f) {
+    std::vector<int> hits(8, 0);
+    for (Eigen::Index r = 0; r < 8; ++r) {
+      const double v = d.coded()(r, f);
+      REQUIRE(v >= -1);
+      REQUIRE(v < 1);
+      ++hits[static_cast<std::size_t>((v + 1) / 2 * 8)];
+    }
+    CHECK(std::all_of(hits.begin(), hits.end(), [](int h) { return h == 1; }));
+  }
+  CHECK(latin_hypercube(c, 8, 3).coded() == d.coded());
+  CHECK(latin_hypercube(c, 8, 4).coded() != d.coded());
+  auto min_gap = [](const Eigen::MatrixXd& x) {
+    double g = 1e300;
+    for (Eigen::Index a = 0; a < x.rows(); ++a)
+      for (Eigen::Index b = 0; b < a; ++b) g = std::min(g, (x.row(a) - x.row(b)).norm());
+    return g;
+  };
+  CHECK(min_gap(d.coded()) >= min_gap(latin_hypercube(c, 8, 3, 1).coded()));
+  CHECK_THROWS_AS(latin_hypercube(c, 1, 3), InputError);
+}

@@ -82,3 +82,36 @@ TEST_CASE("gaussian process: a known noise is kept, and bad input is an InputErr
   bad[2] = std::nan("");
   CHECK_THROWS_AS(stats::GaussianProcess::fit(x, bad), core::InputError);
 }
+
+TEST_CASE("gaussian process: the mean's gradient matches finite differences; one more run takes cov^2/(var + noise) off a variance") {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::MatrixXd x(10, 3);
+  Eigen::VectorXd y(10);
+  for (int i = 0; i < 10; ++i) {
+    for (int d = 0; d < 3; ++d) x(i, d) = u(rng);
+    y[i] = 1 + 2 * x(i, 0) - x(i, 1) * x(i, 2) + std::sin(3 * x(i, 2));
+  }
+  const stats::GpHyperparameters h{1.2, {0.8, 1.1, 0.6}, 0.15};
+  const auto gp = stats::GaussianProcess::with(x, y, h);
+  const Eigen::Vector3d at(0.2, -0.4, 0.35);
+  const Eigen::VectorXd g = gp.mean_gradient(at);
+  for (int d = 0; d < 3; ++d) {
+    Eigen::Vector3d up = at, down = at;
+    up[d] += 1e-5, down[d] -= 1e-5;
+    CHECK(g[d] == doctest::Approx((gp.mean(up) - gp.mean(down)) / 2e-5).epsilon(1e-6));
+  }
+  // The rank-one update of a Gaussian posterior, checked against refitting with the extra point (any y:
+  // the variance does not depend on it).
+  const Eigen::Vector3d b(-0.5, 0.1, 0.7);
+  Eigen::MatrixXd x2(11, 3);
+  x2 << x, b.transpose();
+  Eigen::VectorXd y2(11);
+  y2 << y, 0.0;
+  const auto gp2 = stats::GaussianProcess::with(x2, y2, h);
+  const double c = gp.latent_covariance(at, b);
+  CHECK(std::abs(c) > 1e-3);  // the two points are correlated, so the check has something to check
+  CHECK(gp2.latent_variance(at) == doctest::Approx(gp.latent_variance(at) - c * c / (gp.latent_variance(b) + 0.15 * 0.15)).epsilon(1e-8));
+  CHECK(gp.latent_covariance(at, at) == doctest::Approx(gp.latent_variance(at)));
+  CHECK(gp.latent_covariance(at, b) == doctest::Approx(gp.latent_covariance(b, at)));
+}

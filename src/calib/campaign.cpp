@@ -143,6 +143,7 @@ CampaignResult run_campaign(const CampaignConfig& config, const BatchRunner& run
   chain.result.report.title = fmt::format("demcal calibration campaign '{}' ({} profile, seed {})", config.name, config.profile, config.seed);
   for (const auto& st : config.single_factor) chain.single_factor(st);
   if (config.screening.enabled) chain.screening_and_surface();
+  if (config.adaptive.enabled) chain.adaptive();
   if (config.joint.enabled) chain.joint();
   chain.verify_all();
   chain.calibrated_table();

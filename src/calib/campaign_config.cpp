@@ -52,11 +52,43 @@ void check_range_in_quantity(const doe::Factor& f, const std::string& field) {
   (void)parameter(f.name, f.high, field + ".high");
 }
 
+void adaptive_from(const json& s, CampaignConfig& c, std::set<std::string>& calibrated) {
+  check_keys(s, "adaptive", {"test", "factors", "measured", "initial_runs", "batch", "budget", "width", "candidates", "enabled"});
+  AdaptiveStage& a = c.adaptive;
+  a.enabled = get<bool>(s, "enabled", "adaptive", true);
+  a.test = required_text(s, "test", "adaptive");
+  if (!s.contains("factors")) throw InputError("adaptive.factors", "is required");
+  a.factors = doe::factors_from_json(s["factors"], "adaptive.factors");
+  for (std::size_t f = 0; f < a.factors.size(); ++f) {
+    check_range_in_quantity(a.factors[f], fmt::format("adaptive.factors[{}]", f));
+    calibrated.insert(a.factors[f].name);
+  }
+  if (!s.contains("measured")) throw InputError("adaptive.measured", "is required");
+  a.measured = measurement_from(s["measured"], "adaptive.measured");
+  a.budget = get<int>(s, "budget", "adaptive", 40);
+  core::require_in_range("adaptive.budget", static_cast<long long>(a.budget), 3, 1000);
+  const long long k = static_cast<long long>(a.factors.size());
+  a.initial_runs = get<int>(s, "initial_runs", "adaptive", 0);
+  if (a.initial_runs != 0) core::require_in_range("adaptive.initial_runs", static_cast<long long>(a.initial_runs), 3, a.budget);
+  else if (2 * k + 2 > a.budget)
+    throw InputError("adaptive.budget", fmt::format("must be at least the {} initial runs (2k + 2 for {} factors), or set adaptive.initial_runs", 2 * k + 2, k));
+  a.batch = get<int>(s, "batch", "adaptive", 0);
+  if (a.batch != 0) core::require_in_range("adaptive.batch", static_cast<long long>(a.batch), 1, a.budget);
+  a.width = get<double>(s, "width", "adaptive", 0.1);
+  core::require_in_range("adaptive.width", a.width, 1e-4, 2);
+  a.candidates = get<int>(s, "candidates", "adaptive", 2000);
+  core::require_in_range("adaptive.candidates", static_cast<long long>(a.candidates), 10, 100000);
+  if (a.enabled && c.screening.enabled)
+    throw InputError("adaptive", "replaces the screening chain (screening, steepest ascent, Box-Behnken): set \"screening\": {\"enabled\": false} "
+                                 "or leave the screening out");
+}
+
 }  // namespace
 
 CampaignConfig campaign_from_json(const json& j) {
   check_keys(j, "", {"schema", "name", "profile", "seed", "scaling_factor", "fixed", "tests", "identity_tests",
-                     "single_factor", "screening", "steepest_ascent", "box_behnken", "joint", "verification", "jobs", "reference"});
+                     "single_factor", "screening", "steepest_ascent", "box_behnken", "joint", "adaptive", "verification", "jobs",
+                     "reference"});
   CampaignConfig c;
   if (get<std::string>(j, "schema", "config", "") != campaign_schema)
     throw InputError("schema", fmt::format("must be \"{}\"", campaign_schema));
@@ -213,6 +245,7 @@ CampaignConfig campaign_from_json(const json& j) {
         throw InputError("joint.center_points", fmt::format("must be >= 2 when a test's measured.spread is not stated ('{}'): "
                                                             "the spread then defaults to the scatter of the centre runs", r.test));
   }
+  if (j.contains("adaptive")) adaptive_from(j["adaptive"], c, calibrated);
   if (j.contains("verification")) {
     const json& s = j["verification"];
     check_keys(s, "verification", {"replicates", "seed_offset"});
@@ -235,6 +268,7 @@ CampaignConfig campaign_from_json(const json& j) {
   std::vector<std::pair<std::string, std::string>> uses;  // (field, test)
   for (std::size_t k = 0; k < c.single_factor.size(); ++k) uses.push_back({fmt::format("single_factor[{}].test", k), c.single_factor[k].test});
   if (c.screening.enabled) uses.push_back({"screening.test", c.screening.test});
+  if (c.adaptive.enabled) uses.push_back({"adaptive.test", c.adaptive.test});
   for (std::size_t k = 0; c.joint.enabled && k < c.joint.tests.size(); ++k) uses.push_back({fmt::format("joint.tests[{}].test", k), c.joint.tests[k].test});
   for (const auto& [field, test] : uses) {
     const bool identity = c.identity_tests.count(test) > 0;

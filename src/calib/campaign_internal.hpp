@@ -1,7 +1,7 @@
 // What the campaign's stage sources (campaign*.cpp) share: the report helpers and the Chain that runs the stages.
 //
 // The Chain's members are defined by stage: the shared run machinery and the driver in campaign.cpp,
-// one file per stage (campaign_single_factor, _screening, _joint, _verification), the final table in
+// one file per stage (campaign_single_factor, _screening, _joint, _adaptive, _verification), the final table in
 // campaign_report.cpp. Private to src/calib: not part of the library's API.
 #pragma once
 #include <Eigen/Core>
@@ -32,6 +32,7 @@ using nlohmann::json;
 // ---- report helpers (campaign_report.cpp) -------------------------------------------------------
 
 std::string fixed(double v, int digits = 4);
+inline std::vector<double> to_vector(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
 core::ReportTable anova_table(const stats::AnovaTable& qa, std::string title);
 std::string fit_quality(const stats::AnovaTable& qa);
 json surface_summary(const stats::FittedModel& quad, const doe::Coding& c, const Eigen::VectorXd& calibrated_coded,
@@ -71,6 +72,7 @@ struct Chain {
   // Replicates per screening run: the config's, or the power's for its effect of interest (campaign_noise.cpp).
   int screening_replicates(const doe::Coding& coding, const stats::ScreeningDesignSize& size);
   void joint();                                     // campaign_joint.cpp
+  void adaptive();                                  // campaign_adaptive.cpp
 
   // Verification runs with new seeds (campaign_verification.cpp).
   struct Verified {

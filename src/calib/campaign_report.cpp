@@ -30,10 +30,6 @@ std::string fit_quality(const stats::AnovaTable& qa) {
   return fmt::format("R^2 = {:.4f}, adjusted {:.4f}, predicted {:.4f}; {}.", qa.r2, qa.adj_r2, qa.pred_r2, lof);
 }
 
-namespace {
-std::vector<double> to_vector(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
-}  // namespace
-
 // What a response-surface figure needs (io/campaign_figures.cpp draws it): the quadratic in coded
 // units, its box, the design points with their responses, fitted values and residuals, the
 // calibrated point and the measured value.

@@ -61,11 +61,12 @@ Chain::Verified Chain::verify(const std::string& test, const Measurement& m) {
   return out;
 }
 
-// The chain's main response (screening, else the last sweep, else the first joint test) sets the
+// The chain's main response (screening or adaptive, else the last sweep, else the first joint test) sets the
 // campaign's verification figures; every other joint response is verified beside it.
 void Chain::verify_all() {
   std::vector<std::pair<std::string, Measurement>> checks;
   if (config.screening.enabled) checks.push_back({config.screening.test, config.screening.measured});
+  else if (config.adaptive.enabled) checks.push_back({config.adaptive.test, config.adaptive.measured});
   else if (!config.single_factor.empty()) checks.push_back({config.single_factor.back().test, config.single_factor.back().measured});
   if (config.joint.enabled)
     for (const auto& jr : config.joint.tests)

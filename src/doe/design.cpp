@@ -122,4 +122,29 @@ Design randomize_run_order(Design design, std::uint64_t seed) {
   return design;
 }
 
+Design latin_hypercube(Coding coding, int runs, std::uint64_t seed, int tries) {
+  core::require_in_range("latin hypercube runs", static_cast<long long>(runs), 2, 10000);
+  core::require_in_range("latin hypercube tries", static_cast<long long>(tries), 1, 10000);
+  const auto k = static_cast<Eigen::Index>(coding.size());
+  std::mt19937_64 engine(seed);
+  auto uniform01 = [&] { return static_cast<double>(engine() >> 11) * 0x1.0p-53; };
+  Eigen::MatrixXd best;
+  double best_gap = -1;
+  for (int t = 0; t < tries; ++t) {
+    Eigen::MatrixXd x(runs, k);
+    for (Eigen::Index d = 0; d < k; ++d) {
+      std::vector<std::size_t> slice(static_cast<std::size_t>(runs));
+      std::iota(slice.begin(), slice.end(), std::size_t{0});
+      for (std::size_t i = slice.size(); i > 1; --i) std::swap(slice[i - 1], slice[uniform_below(engine, i)]);
+      for (Eigen::Index r = 0; r < runs; ++r)
+        x(r, d) = -1 + 2 * (static_cast<double>(slice[static_cast<std::size_t>(r)]) + uniform01()) / runs;
+    }
+    double gap = INFINITY;
+    for (Eigen::Index a = 0; a < runs; ++a)
+      for (Eigen::Index b = 0; b < a; ++b) gap = std::min(gap, (x.row(a) - x.row(b)).squaredNorm());
+    if (gap > best_gap) best_gap = gap, best = x;
+  }
+  return Design("Latin hypercube", std::move(coding), best, std::vector<bool>(static_cast<std::size_t>(runs), false));
+}
+
 }  // namespace demcal::doe

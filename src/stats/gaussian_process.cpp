@@ -142,16 +142,39 @@ Eigen::VectorXd GaussianProcess::cross(const Eigen::VectorXd& x) const {
   return c;
 }
 
-double GaussianProcess::mean(const Eigen::VectorXd& x) const {
+void GaussianProcess::check_dimension(const Eigen::VectorXd& x) const {
   if (x.size() != x_.cols()) throw core::InputError("gp x", fmt::format("{} coordinates for {} factors", x.size(), x_.cols()));
+}
+
+double GaussianProcess::mean(const Eigen::VectorXd& x) const {
+  check_dimension(x);
   return mu_ + cross(x).dot(alpha_);
 }
 
-double GaussianProcess::latent_variance(const Eigen::VectorXd& x) const {
-  if (x.size() != x_.cols()) throw core::InputError("gp x", fmt::format("{} coordinates for {} factors", x.size(), x_.cols()));
-  const Eigen::VectorXd c = cross(x);
-  const double u = 1 - ones_solved_.dot(c);
-  return std::max(0.0, h_.signal_sd * h_.signal_sd - c.dot(chol_.solve(c)) + u * u / ones_k_ones_);
+Eigen::VectorXd GaussianProcess::mean_gradient(const Eigen::VectorXd& x) const {
+  check_dimension(x);
+  const Eigen::VectorXd w = cross(x).cwiseProduct(alpha_);
+  Eigen::VectorXd g(x.size());
+  for (Eigen::Index d = 0; d < x.size(); ++d) {
+    const double l = h_.length_scales[static_cast<std::size_t>(d)];
+    g[d] = w.dot((x_.col(d).array() - x[d]).matrix()) / (l * l);
+  }
+  return g;
 }
+
+double GaussianProcess::latent_covariance(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const {
+  check_dimension(a);
+  check_dimension(b);
+  const Eigen::VectorXd ca = cross(a), cb = cross(b);
+  double d2 = 0;
+  for (Eigen::Index d = 0; d < a.size(); ++d) {
+    const double u = (a[d] - b[d]) / h_.length_scales[static_cast<std::size_t>(d)];
+    d2 += u * u;
+  }
+  const double ua = 1 - ones_solved_.dot(ca), ub = 1 - ones_solved_.dot(cb);
+  return h_.signal_sd * h_.signal_sd * std::exp(-0.5 * d2) - ca.dot(chol_.solve(cb)) + ua * ub / ones_k_ones_;
+}
+
+double GaussianProcess::latent_variance(const Eigen::VectorXd& x) const { return std::max(0.0, latent_covariance(x, x)); }
 
 }  // namespace demcal::stats

@@ -82,6 +82,24 @@ struct JointStage {
   bool enabled = false;
 };
 
+// The alternative to screening → ascent → surface: a Gaussian-process surrogate (kriging with a nugget,
+// stats/gaussian_process.hpp) fitted to every run so far, inverted to the measured value, and new runs
+// placed where they most reduce the surrogate's variance at that calibrated point:
+//   next = argmax_x cov(x̂, x)² / (var(x) + σ_n²),  batch by kriging believer.
+// It stops when each factor's 95 % interval across the solution contour at x̂, 2·1.96·sd(x̂)·|g_d|/|g|²
+// (coded, g the mean's gradient), is at most `width` of its range, or at `budget` runs.
+struct AdaptiveStage {
+  std::string test;
+  std::vector<doe::Factor> factors;
+  Measurement measured;
+  int initial_runs = 0;  // maximin Latin hypercube; 0 = 2k + 2
+  int batch = 0;         // runs per round; 0 = the campaign's jobs
+  int budget = 40;       // DEM runs at most, the initial ones included
+  double width = 0.1;    // stop when every factor's interval is at most this fraction of its range
+  int candidates = 2000; // random points of the box scored per chosen point
+  bool enabled = false;
+};
+
 struct VerificationStage {
   int replicates = 5;
   std::uint64_t seed_offset = 1000;  // verification seeds are seed + offset + r: new seeds
@@ -103,6 +121,7 @@ struct CampaignConfig {
   AscentStage ascent;
   BoxBehnkenStage box_behnken;
   JointStage joint;
+  AdaptiveStage adaptive;
   VerificationStage verification;
   int jobs = 1;
   // Reference values to set the calibrated ones beside, as printed (e.g. the paper's "0.246").

@@ -68,4 +68,10 @@ Design with_center_points(std::string kind, Coding coding, const Eigen::MatrixXd
 // seed gives the same order on every platform, and the design records the seed.
 Design randomize_run_order(Design design, std::uint64_t seed);
 
+// A maximin Latin hypercube of `runs` points in the coded box: each factor's range cut into `runs`
+// equal slices, one point per slice (at a uniform place inside it), slices paired by seeded random
+// permutations; of `tries` such designs the one whose closest two points are farthest apart.
+// The same seed gives the same design on every platform. InputError unless 2 ≤ runs ≤ 10,000.
+Design latin_hypercube(Coding coding, int runs, std::uint64_t seed, int tries = 50);
+
 }  // namespace demcal::doe

@@ -37,6 +37,12 @@ class GaussianProcess {
 
   double mean(const Eigen::VectorXd& x) const;
   double latent_variance(const Eigen::VectorXd& x) const;  // of f(x) + μ, without the noise ε
+  // Posterior covariance of the latent f + μ at a and b: σ_f² r(a, b) − k_aᵀK⁻¹k_b + u_a u_b / 1ᵀK⁻¹1,
+  // u = 1 − 1ᵀK⁻¹k. What one more run at b would take off the variance at a: cov(a, b)² / (var(b) + σ_n²).
+  double latent_covariance(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const;
+  // ∂ mean / ∂x_d = Σ_i α_i k_i(x) (X_id − x_d) / ℓ_d², coded units.
+  Eigen::VectorXd mean_gradient(const Eigen::VectorXd& x) const;
+  const Eigen::MatrixXd& points() const { return x_; }
   const GpHyperparameters& hyperparameters() const { return h_; }
   double log_likelihood() const { return log_likelihood_; }
   double constant() const { return mu_; }  // μ̂
@@ -48,6 +54,7 @@ class GaussianProcess {
   GpHyperparameters h_;
   double mu_ = 0, ones_k_ones_ = 0, log_likelihood_ = 0;
   Eigen::VectorXd cross(const Eigen::VectorXd& x) const;  // k* = σ_f² r(x*, X)
+  void check_dimension(const Eigen::VectorXd& x) const;
 };
 
 // ln L of the points at h (the same formula, for tests and the optimiser); −∞ if K is not positive definite.
