@@ -120,7 +120,7 @@ TEST_CASE("adaptive stage: a campaign killed mid-stage resumes from the store, e
   batches_left = -1;
   const auto resumed = calib::run_campaign(config, stored);
   MESSAGE(before, " runs stored when killed, ", store.size(), " in all");
-  CHECK(before == 6 + 2 + 2);
+  CHECK(before == 6 + 3 + 2 + 2);  // Latin hypercube, centre runs, two rounds of jobs = 2
   for (const auto& [key, n] : made) CHECK(n == 1);
   CHECK(store.size() == resumed.summary["adaptive"]["runs"].size() + 3);
 
@@ -133,7 +133,7 @@ TEST_CASE("adaptive stage: a campaign killed mid-stage resumes from the store, e
 
 TEST_CASE("adaptive stage config: errors name the field before any run") {
   json j = adaptive_campaign(0, 30, 0.1);
-  j["adaptive"]["budget"] = 5;  // below 2k + 2 = 6 initial runs
+  j["adaptive"]["budget"] = 8;  // below 2k + 2 = 6 initial runs and 3 at the centre
   expect_field(j, "adaptive.budget");
   j = adaptive_campaign(0, 30, 0.1);
   j["adaptive"]["width"] = 0;

@@ -70,3 +70,11 @@ TEST_CASE("screening power: the effects' se and df, the fewest replicates that r
   CHECK_THROWS_AS(stats::screening_power({8, 0, 7}, 1, 1.0, 1.0, 0.05, 0.8), core::InputError);
   CHECK_THROWS_AS(stats::replicates_for_power(pb, 1.0, 1.0, 0.05, 0.8, 0), core::InputError);
 }
+
+TEST_CASE("chi-square quantile: the closed form at 2 df, and the inverse of the upper tail") {
+  // χ²(2) is exponential with mean 2: P(X < x) = 1 − exp(−x/2).
+  CHECK(stats::chi2_quantile(0.9, 2) == doctest::Approx(-2 * std::log(0.1)).epsilon(1e-12));
+  for (double df : {1.0, 5.0, 30.0}) CHECK(stats::chi2_upper_tail(stats::chi2_quantile(0.25, df), df) == doctest::Approx(0.75).epsilon(1e-10));
+  CHECK(std::isnan(stats::chi2_quantile(1.0, 3)));
+  CHECK(std::isnan(stats::chi2_quantile(0.5, 0)));
+}

@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <map>
 #include <memory>
 #include <random>
 
 #include "campaign_internal.hpp"
 #include "demcal/calib/inversion.hpp"
 #include "demcal/doe/design.hpp"
+#include "demcal/stats/distributions.hpp"
 #include "demcal/stats/gaussian_process.hpp"
 
 namespace demcal::calib::detail {
@@ -186,6 +188,36 @@ void report(Chain& chain, const doe::Coding& coding, const Outcome& o) {
                                       {"hyperparameters", {{"signal_sd", h.signal_sd}, {"noise_sd", h.noise_sd}, {"length_scales", h.length_scales}}}};
 }
 
+// The noise the replicated runs (equal coded points) show, as a floor for the surrogate's σ_n: the lower
+// limit of a one-sided 90 % interval of σ from their pooled pure error, s·√(ν / χ²₀.₉(ν)). Without it the
+// maximum likelihood of a few runs in many factors often explains the noise as signal (σ_n → 0) and
+// the surrogate claims a precision its runs do not have.
+struct PureError {
+  double sd = 0, floor = 0;
+  int df = 0;
+};
+PureError pure_error(const Eigen::MatrixXd& x, const std::vector<double>& y) {
+  std::map<std::vector<double>, std::vector<double>> groups;
+  for (Eigen::Index r = 0; r < x.rows(); ++r) {
+    std::vector<double> key(static_cast<std::size_t>(x.cols()));
+    for (Eigen::Index d = 0; d < x.cols(); ++d) key[static_cast<std::size_t>(d)] = x(r, d);
+    groups[key].push_back(y[static_cast<std::size_t>(r)]);
+  }
+  double ss = 0;
+  PureError pe;
+  for (const auto& [key, ys] : groups) {
+    if (ys.size() < 2) continue;
+    double mean = 0;
+    for (double v : ys) mean += v / static_cast<double>(ys.size());
+    for (double v : ys) ss += (v - mean) * (v - mean);
+    pe.df += static_cast<int>(ys.size()) - 1;
+  }
+  if (pe.df == 0) return pe;
+  pe.sd = std::sqrt(ss / pe.df);
+  pe.floor = pe.sd * std::sqrt(pe.df / stats::chi2_quantile(0.9, pe.df));
+  return pe;
+}
+
 }  // namespace
 
 void Chain::adaptive() {
@@ -200,7 +232,9 @@ void Chain::adaptive() {
   // Every run takes its own seed (seed, seed + 1, ... in run order): the surrogate's nugget is
   // independent noise, which runs sharing a pour would not be. Replaying the same runs gives the same
   // surrogates and the same next points, so a resumed campaign asks the store for exactly these runs.
-  Eigen::MatrixXd x = doe::latin_hypercube(coding, initial, config.seed).coded();
+  const Eigen::MatrixXd lhs = doe::latin_hypercube(coding, initial, config.seed).coded();
+  Eigen::MatrixXd x = Eigen::MatrixXd::Zero(initial + st.center_points, k);
+  x.topRows(initial) = lhs;
   std::vector<double> y;
   auto run_points = [&](const Eigen::MatrixXd& coded) {
     std::vector<RunRequest> reqs;
@@ -211,7 +245,8 @@ void Chain::adaptive() {
     }
     for (double v : run_batch(reqs, response, per_si)) y.push_back(v);
   };
-  say("adaptive", fmt::format("{} initial runs (Latin hypercube), then batches of {} up to {} runs", initial, batch, st.budget));
+  say("adaptive", fmt::format("{} initial runs (Latin hypercube) and {} at the centre, then batches of {} up to {} runs", initial,
+                              st.center_points, batch, st.budget));
   run_points(x);
 
   core::ReportTable rounds{"Adaptive rounds", {"round", "runs"}, {}};
@@ -227,8 +262,13 @@ void Chain::adaptive() {
     const Eigen::VectorXd yv = Eigen::Map<const Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(y.size()));
     stats::GpOptions go;
     go.seed = config.seed;
+    go.min_noise_sd = pure_error(x, y).floor;
     gp = std::make_shared<const stats::GaussianProcess>(stats::GaussianProcess::fit(x, yv, go));
+    const Eigen::VectorXd previous = e.inversion.chosen;
     e = estimate(gp_target(response, gp, target, spread), *gp, k, config.seed);
+    // Converged: narrow enough, and the point moved less than that since the last round (a surrogate
+    // can be confident and wrong before its new runs have shown it; coded moves are twice the fraction).
+    const bool settled = previous.size() == k && ((e.inversion.chosen - previous).cwiseAbs().array() <= 2 * st.width).all();
     const Eigen::VectorXd xn = coding.point_to_natural(e.inversion.chosen);
     std::vector<std::string> row{std::to_string(round), std::to_string(y.size())};
     for (int f = 0; f < k; ++f) row.push_back(fixed(xn[f]));
@@ -239,7 +279,10 @@ void Chain::adaptive() {
                        {"noise_sd", gp->hyperparameters().noise_sd}, {"widest", std::isfinite(e.widest) ? json(e.widest) : json(nullptr)}});
     say("adaptive", fmt::format("round {}: {} runs, widest interval {} of its range", round, y.size(),
                                 std::isfinite(e.widest) ? fixed(e.widest, 3) : "(target not reached)"));
-    if (e.widest <= st.width) { stop = fmt::format("every factor's interval is within {} of its range", st.width); break; }
+    if (e.widest <= st.width && settled) {
+      stop = fmt::format("every factor's interval is within {} of its range, and the point moved less than that in the last round", st.width);
+      break;
+    }
     if (static_cast<int>(y.size()) >= st.budget) { stop = fmt::format("the run budget ({}) is spent", st.budget); break; }
     const int count = std::min(batch, st.budget - static_cast<int>(y.size()));
     const Eigen::MatrixXd next = next_points(*gp, e.inversion.chosen, count, st.candidates, config.seed + static_cast<std::uint64_t>(round));

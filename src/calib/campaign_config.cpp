@@ -53,7 +53,8 @@ void check_range_in_quantity(const doe::Factor& f, const std::string& field) {
 }
 
 void adaptive_from(const json& s, CampaignConfig& c, std::set<std::string>& calibrated) {
-  check_keys(s, "adaptive", {"test", "factors", "measured", "initial_runs", "batch", "budget", "width", "candidates", "enabled"});
+  check_keys(s, "adaptive", {"test", "factors", "measured", "initial_runs", "center_points", "batch", "budget", "width",
+                          "candidates", "enabled"});
   AdaptiveStage& a = c.adaptive;
   a.enabled = get<bool>(s, "enabled", "adaptive", true);
   a.test = required_text(s, "test", "adaptive");
@@ -68,10 +69,15 @@ void adaptive_from(const json& s, CampaignConfig& c, std::set<std::string>& cali
   a.budget = get<int>(s, "budget", "adaptive", 40);
   core::require_in_range("adaptive.budget", static_cast<long long>(a.budget), 3, 1000);
   const long long k = static_cast<long long>(a.factors.size());
+  a.center_points = get<int>(s, "center_points", "adaptive", 3);
+  core::require_in_range("adaptive.center_points", static_cast<long long>(a.center_points), 0, 20);
   a.initial_runs = get<int>(s, "initial_runs", "adaptive", 0);
-  if (a.initial_runs != 0) core::require_in_range("adaptive.initial_runs", static_cast<long long>(a.initial_runs), 3, a.budget);
-  else if (2 * k + 2 > a.budget)
-    throw InputError("adaptive.budget", fmt::format("must be at least the {} initial runs (2k + 2 for {} factors), or set adaptive.initial_runs", 2 * k + 2, k));
+  if (a.initial_runs != 0) core::require_in_range("adaptive.initial_runs", static_cast<long long>(a.initial_runs), 2, a.budget - a.center_points);
+  else if (2 * k + 2 + a.center_points > a.budget)
+    throw InputError("adaptive.budget", fmt::format("must be at least the {} initial runs (2k + 2 for {} factors and {} centre points), or set "
+                                                    "adaptive.initial_runs", 2 * k + 2 + a.center_points, k, a.center_points));
+  if (a.initial_runs + a.center_points < 3 && a.initial_runs != 0)
+    throw InputError("adaptive.initial_runs", "with center_points must make at least 3 runs (a Gaussian process needs 3 points)");
   a.batch = get<int>(s, "batch", "adaptive", 0);
   if (a.batch != 0) core::require_in_range("adaptive.batch", static_cast<long long>(a.batch), 1, a.budget);
   a.width = get<double>(s, "width", "adaptive", 0.1);

@@ -14,6 +14,11 @@ double f_upper_tail(double f, double df1, double df2) {
 
 double t_quantile(double q, double df) { return gsl_cdf_tdist_Pinv(q, df); }
 
+double chi2_quantile(double q, double df) {
+  if (!(df > 0) || !(q > 0 && q < 1)) return std::numeric_limits<double>::quiet_NaN();
+  return gsl_cdf_chisq_Pinv(q, df);
+}
+
 double chi2_upper_tail(double x, double df) {
   if (!(df > 0) || !std::isfinite(x) || x < 0) return std::numeric_limits<double>::quiet_NaN();
   return gsl_cdf_chisq_Q(x, df);

@@ -87,7 +87,11 @@ GaussianProcess GaussianProcess::fit(const Eigen::MatrixXd& x, const Eigen::Vect
   std::vector<double> lo(np), hi(np);
   lo[0] = std::log(1e-3 * sd_y), hi[0] = std::log(1e2 * sd_y);
   for (std::size_t d = 0; d < k; ++d) lo[1 + d] = std::log(o.min_length), hi[1 + d] = std::log(o.max_length);
-  if (!fixed_noise) lo[np - 1] = std::log(1e-6 * sd_y), hi[np - 1] = std::log(2 * sd_y);
+  if (!(o.min_noise_sd >= 0)) throw core::InputError("min_noise_sd", "must be >= 0");
+  if (!fixed_noise) {
+    lo[np - 1] = std::log(std::max(1e-6 * sd_y, o.min_noise_sd));
+    hi[np - 1] = std::max(std::log(2 * sd_y), lo[np - 1] + 1e-9);
+  }
   auto unpack = [&](const std::vector<double>& p) {
     GpHyperparameters h;
     h.signal_sd = std::exp(p[0]);

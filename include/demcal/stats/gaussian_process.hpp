@@ -25,6 +25,7 @@ struct GpOptions {
   std::uint64_t seed = 1;                 // of the multi-start points
   int starts = 6;
   std::optional<double> known_noise_sd;   // fixes σ_n instead of estimating it
+  double min_noise_sd = 0;                // lower bound of the estimated σ_n (e.g. from replicated runs)
   double min_length = 0.05, max_length = 20;  // ℓ_d bounds, coded units
 };
 
