@@ -107,8 +107,10 @@ TEST_CASE("campaign chain on identity tests: sweep, screening, ascent, Box-Behnk
   CHECK(result.parameters.provenance.config_hash.rfind("fnv1a64:", 0) == 0);
   CHECK(!result.parameters.provenance.seeds.empty());
   CHECK(result.parameters.get("powder-powder.surface_energy").source == "calibrated");
-  // 6 sweep + 13 PB + 6 path + 17 BBD + 5 verification runs.
-  CHECK(runs == 6 + 13 + 6 + 17 + 5);
+  // 6 sweep + 13 PB + the path's steps + 17 BBD + 5 verification runs.
+  const auto path_runs = result.summary["ascent"]["steps_run"].get<std::size_t>();
+  CHECK(path_runs <= 6);
+  CHECK(runs == 6 + 13 + path_runs + 17 + 5);
   // The report says which runs share seeds: the PB design's 13 runs (one centre point) and the path's six
   // distinct steps all take the config's seed; the BBD's five centre runs take seed, seed+1, ..., seed+4.
   std::map<std::string, std::string> seeds;
@@ -118,7 +120,7 @@ TEST_CASE("campaign chain on identity tests: sweep, screening, ascent, Box-Behnk
   for (const auto& [title, note] : seeds) MESSAGE(title, ": ", note);
   const auto s0 = config.seed;
   CHECK(seeds["Plackett-Burman screening"].find(fmt::format("all 13 runs use seed {}", s0)) != std::string::npos);
-  CHECK(seeds["Steepest ascent"].find(fmt::format("all 6 runs use seed {}", s0)) != std::string::npos);
+  CHECK(seeds["Steepest ascent"].find(fmt::format("all {} runs use seed {}", path_runs, s0)) != std::string::npos);
   CHECK(seeds["Response surface (box_behnken)"].find(fmt::format("the next seed each time ({}..{})", s0 + 1, s0 + 4)) !=
         std::string::npos);
 }
@@ -185,6 +187,31 @@ TEST_CASE("campaign chain with one significant factor fits a five-level line and
   const double truth = 30 + 50 * g + 100 * (g - 0.2) * (g - 0.2);
   MESSAGE(fmt::format("gamma {:.4f}: true angle {:.3f} deg, verification error {:.2f} %", g, truth, 100 * result.verification_error));
   CHECK(truth == doctest::Approx(41.69).epsilon(0.005));
+}
+
+TEST_CASE("the steepest path stops at the first step past the measured value by more than 1.96 se, in rounds of the jobs") {
+  json j = identity_campaign();
+  // Only μr acts: θ = 30° + 200°·(μr − 0.35), 20° per coded unit, so the path's steps of 0.4 coded read
+  // 30, 38, 46, 54, 62, 70° (noise 0.5°): step 2 is the first past 41.69° by far more than 1.96 se.
+  j["identity_tests"]["repose"]["intercept"] = -40 * deg;
+  j["identity_tests"]["repose"]["linear"] = {0, 0, 200 * deg, 0, 0, 0, 0};
+  j["identity_tests"]["repose"]["quadratic"] = json::array();
+  j["identity_tests"]["repose"]["noise_sd"] = 0.5 * deg;
+  for (int jobs : {1, 2}) {
+    j["jobs"] = jobs;
+    const auto config = calib::campaign_from_json(j);
+    const auto result = calib::run_campaign(config, [&](const std::vector<calib::RunRequest>& r) {
+      return calib::run_plainly(r, calib::campaign_test_factory(config));
+    });
+    const json& a = result.summary["ascent"];
+    MESSAGE("jobs ", jobs, ": ", a.dump());
+    CHECK(a["steps_planned"] == 6);
+    CHECK(a["steps_run"] == (jobs == 1 ? 3 : 4));  // one step a round, or two
+    CHECK(a["stop"].get<std::string>().rfind("step 2 passed", 0) == 0);
+    CHECK(a["y"][2].get<double>() == doctest::Approx(46).epsilon(0.05));
+    const int best = a["best_step"].get<int>();
+    CHECK((best == 1 || best == 2));
+  }
 }
 
 namespace {

@@ -106,6 +106,7 @@ struct Outcome {
   std::string stop;
   const Eigen::MatrixXd& x;
   const std::vector<double>& y;
+  double noise_floor = 0;
 };
 
 // The stage's sections and summary, and the calibrated values: one factor gets a confidence interval
@@ -174,8 +175,11 @@ void report(Chain& chain, const doe::Coding& coding, const Outcome& o) {
                         fixed(e.inversion.predicted.front()), unit, fixed(o.target.target), fixed(e.sd, 3), unit)
           : fmt::format("The target {} {} is NOT reached inside the box; the best fit predicts {} {}.", fixed(o.target.target), unit,
                         fixed(e.inversion.predicted.front()), unit),
-      fmt::format("Surrogate: kriging with a nugget, maximum likelihood: signal sd {} {}, noise sd {} {}, length scales (coded) {}.",
-                  fixed(h.signal_sd, 3), unit, fixed(h.noise_sd, 3), unit, lengths),
+      fmt::format("Surrogate: kriging with a nugget, maximum likelihood: signal sd {} {}, noise sd {} {} ({}), length scales (coded) {}.",
+                  fixed(h.signal_sd, 3), unit, fixed(h.noise_sd, 3), unit,
+                  st.noise_sd ? "as stated in adaptive.noise_sd"
+                              : fmt::format("estimated, at least {} {}: the lower 90 % limit from the replicated runs' pure error", fixed(o.noise_floor, 3), unit),
+                  lengths),
       "Interval across the contour: where the calibrated point moves for the surrogate's 95 % error at it, 1.96 sd |g_f| / |g|^2 "
       "(g the surrogate's gradient, coded), the measure the stage stops on (adaptive.width). It leaves out the measurement's spread "
       "and, with several factors, the other solutions along the contour: the last column has those.",
@@ -263,6 +267,7 @@ void Chain::adaptive() {
     stats::GpOptions go;
     go.seed = config.seed;
     go.min_noise_sd = pure_error(x, y).floor;
+    go.known_noise_sd = st.noise_sd;
     gp = std::make_shared<const stats::GaussianProcess>(stats::GaussianProcess::fit(x, yv, go));
     const Eigen::VectorXd previous = e.inversion.chosen;
     e = estimate(gp_target(response, gp, target, spread), *gp, k, config.seed);
@@ -291,7 +296,7 @@ void Chain::adaptive() {
     x = grown;
     run_points(next);
   }
-  report(*this, coding, {gp_target(response, gp, target, spread), *gp, e, rounds, jrounds, stop, x, y});
+  report(*this, coding, {gp_target(response, gp, target, spread), *gp, e, rounds, jrounds, stop, x, y, pure_error(x, y).floor});
 }
 
 }  // namespace demcal::calib::detail

@@ -53,8 +53,8 @@ void check_range_in_quantity(const doe::Factor& f, const std::string& field) {
 }
 
 void adaptive_from(const json& s, CampaignConfig& c, std::set<std::string>& calibrated) {
-  check_keys(s, "adaptive", {"test", "factors", "measured", "initial_runs", "center_points", "batch", "budget", "width",
-                          "candidates", "enabled"});
+  check_keys(s, "adaptive", {"test", "factors", "measured", "initial_runs", "center_points", "noise_sd", "batch", "budget",
+                          "width", "candidates", "enabled"});
   AdaptiveStage& a = c.adaptive;
   a.enabled = get<bool>(s, "enabled", "adaptive", true);
   a.test = required_text(s, "test", "adaptive");
@@ -69,6 +69,10 @@ void adaptive_from(const json& s, CampaignConfig& c, std::set<std::string>& cali
   a.budget = get<int>(s, "budget", "adaptive", 40);
   core::require_in_range("adaptive.budget", static_cast<long long>(a.budget), 3, 1000);
   const long long k = static_cast<long long>(a.factors.size());
+  if (s.contains("noise_sd")) {
+    a.noise_sd = get<double>(s, "noise_sd", "adaptive", 0.0);
+    core::require_in_range("adaptive.noise_sd", *a.noise_sd, 0, 1e12);
+  }
   a.center_points = get<int>(s, "center_points", "adaptive", 3);
   core::require_in_range("adaptive.center_points", static_cast<long long>(a.center_points), 0, 20);
   a.initial_runs = get<int>(s, "initial_runs", "adaptive", 0);

@@ -1,7 +1,7 @@
 // What the campaign's stage sources (campaign*.cpp) share: the report helpers and the Chain that runs the stages.
 //
 // The Chain's members are defined by stage: the shared run machinery and the driver in campaign.cpp,
-// one file per stage (campaign_single_factor, _screening, _joint, _adaptive, _verification), the final table in
+// one file per stage (campaign_single_factor, _screening, _path, _joint, _adaptive, _verification), the final table in
 // campaign_report.cpp. Private to src/calib: not part of the library's API.
 #pragma once
 #include <Eigen/Core>
@@ -71,6 +71,16 @@ struct Chain {
   void screening_and_surface();                     // campaign_screening.cpp
   // Replicates per screening run: the config's, or the power's for its effect of interest (campaign_noise.cpp).
   int screening_replicates(const doe::Coding& coding, const stats::ScreeningDesignSize& size);
+  // The steepest path from the screening's centre; returns the best step, coded (campaign_path.cpp).
+  struct PathRequest {
+    const doe::Coding& coding;
+    Eigen::VectorXd coefficients;        // first-order, coded
+    std::vector<std::size_t> moving;     // significant factors, by |effect|
+    double centre_response = 0, target = 0, noise_sd = 0;  // display units; noise 0 = unknown
+    int replicates = 1;
+    std::string response;
+  };
+  Eigen::VectorXd steepest_path(const PathRequest& request);
   void joint();                                     // campaign_joint.cpp
   void adaptive();                                  // campaign_adaptive.cpp
 

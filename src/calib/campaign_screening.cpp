@@ -8,7 +8,6 @@
 #include "demcal/calib/inversion.hpp"
 #include "demcal/doe/design.hpp"
 #include "demcal/doe/factorial.hpp"
-#include "demcal/doe/path.hpp"
 #include "demcal/doe/response_surface.hpp"
 #include "demcal/stats/distributions.hpp"
 #include "demcal/stats/sample_summary.hpp"
@@ -116,44 +115,11 @@ void Chain::screening_and_surface() {
     return;
   }
 
-  // Stage 3: steepest ascent (or descent) towards the measured value from the centre.
-  std::vector<std::string> moving;
-  for (auto f : significant) moving.push_back(names[f]);
+  // Stage 3: steepest ascent (or descent) towards the measured value from the centre (campaign_path.cpp).
   Eigen::VectorXd best_coded = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(coding.size()));
   if (config.ascent.enabled) {
-    doe::SteepestPathOptions po;
-    po.ascent = fm.coefficients[0] < target;  // b0 = predicted centre response
-    po.step = config.ascent.step;
-    po.n_steps = config.ascent.steps;
-    po.moving = moving;
-    const doe::Design path = doe::steepest_path(coding, b, po);
-    say("steepest ascent", fmt::format("{} runs along the path", path.runs()));
-    // As many replicates per step as the screening's runs had, averaged per step.
-    const auto n_steps = static_cast<Eigen::Index>(path.runs());
-    const auto path_requests = design_requests(sc.test, coding, path.natural().replicate(reps, 1));
-    const auto y_path_all = run_batch(path_requests, response, per_si);
-    std::vector<double> y_path(static_cast<std::size_t>(n_steps), 0.0);
-    for (std::size_t k = 0; k < y_path_all.size(); ++k) y_path[k % y_path.size()] += y_path_all[k] / reps;
-    Eigen::Index best = 0;
-    double gap = INFINITY;
-    core::ReportTable t{fmt::format("Steepest {} path (coded step {} on the largest effect{})", po.ascent ? "ascent" : "descent", po.step,
-                                    reps > 1 ? fmt::format("; mean of {} replicates per step", reps) : ""), {"step"}, {}};
-    for (auto f : significant) t.header.push_back(names[f]);
-    t.header.push_back(fmt::format("{} ({})", response, sc.measured.unit));
-    const Eigen::MatrixXd pn = path.natural();
-    for (Eigen::Index r = 0; r < pn.rows(); ++r) {
-      std::vector<std::string> row{std::to_string(r)};
-      for (auto f : significant) row.push_back(fixed(pn(r, static_cast<Eigen::Index>(f))));
-      row.push_back(fixed(y_path[static_cast<std::size_t>(r)]));
-      t.rows.push_back(row);
-      if (std::abs(y_path[static_cast<std::size_t>(r)] - target) < gap) {
-        gap = std::abs(y_path[static_cast<std::size_t>(r)] - target);
-        best = r;
-      }
-    }
-    best_coded = path.coded().row(best).transpose();
-    result.report.sections.push_back({"Steepest ascent", {}, {t}, {fmt::format("Step {} is closest to the measured {} {}.", best, fixed(target), sc.measured.unit), seed_note(path_requests)}});
-    result.summary["ascent"] = {{"y", y_path}, {"best_step", best}};
+    const double noise = fm.df_residual > 0 ? std::sqrt(fm.sse / fm.df_residual) : 0.0;
+    best_coded = steepest_path({coding, b, significant, fm.coefficients[0], target, noise, reps, response});
   }
 
   // Stage 4: Box–Behnken (CCD for two factors) about the best point, inside the screened ranges.

@@ -94,6 +94,7 @@ struct AdaptiveStage {
   Measurement measured;
   int initial_runs = 0;  // maximin Latin hypercube; 0 = 2k + 2
   int center_points = 3; // replicated runs at the box's centre with the initial ones: they pin the noise term
+  std::optional<double> noise_sd;  // the test's run-to-run sd [measured unit], e.g. from the precision table: fixes σ_n
   int batch = 0;         // runs per round; 0 = the campaign's jobs
   int budget = 40;       // DEM runs at most, the initial ones included
   double width = 0.1;    // stop when every factor's interval is at most this fraction of its range
