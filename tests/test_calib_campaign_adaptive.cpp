@@ -93,6 +93,15 @@ TEST_CASE("adaptive stage: with noise, the calibrated point reproduces the targe
   const double noise = a["hyperparameters"]["noise_sd"].get<double>();
   CHECK(noise > 0.4);
   CHECK(noise < 2.0);
+
+  // A stated noise is the surrogate's, not estimated.
+  json j = adaptive_campaign(1.0, 24, 0.01);
+  j["adaptive"]["noise_sd"] = 1.25;
+  const auto stated = calib::campaign_from_json(j);
+  const auto r2 = calib::run_campaign(stated, [&](const std::vector<calib::RunRequest>& r) {
+    return calib::run_plainly(r, calib::campaign_test_factory(stated));
+  });
+  CHECK(r2.summary["adaptive"]["hyperparameters"]["noise_sd"].get<double>() == doctest::Approx(1.25));
 }
 
 TEST_CASE("adaptive stage: a campaign killed mid-stage resumes from the store, each run made once, to the uninterrupted result") {
@@ -141,6 +150,9 @@ TEST_CASE("adaptive stage config: errors name the field before any run") {
   j = adaptive_campaign(0, 30, 0.1);
   j["adaptive"]["initial_runs"] = 40;  // more than the budget
   expect_field(j, "adaptive.initial_runs");
+  j = adaptive_campaign(0, 30, 0.1);
+  j["adaptive"]["noise_sd"] = -1;
+  expect_field(j, "adaptive.noise_sd");
   j = adaptive_campaign(0, 30, 0.1);
   j["adaptive"]["batchsize"] = 2;
   expect_field(j, "adaptive.batchsize");

@@ -52,6 +52,28 @@ TEST_CASE("campaign figures: response surfaces, residuals and links from the sum
   CHECK(std::filesystem::exists(out + "/identity/surface_normal_probability.png"));
 }
 
+TEST_CASE("campaign figures of the adaptive stage: its runs in order and its interval per round, labelled as written") {
+  REQUIRE_MESSAGE(demcal::io::gnuplot_available(), "gnuplot is missing: scripts/setup.sh installs gnuplot-nox");
+  const std::string out = std::filesystem::temp_directory_path() / "demcal_test_adaptive_figures";
+  std::filesystem::remove_all(out);
+  const auto config = demcal::calib::read_campaign(std::string(DEMCAL_SOURCE_DIR) + "/experiments/adaptive-vs-chain/adaptive-identity.json");
+  const auto result = demcal::calib::run_campaign(config, [&](const std::vector<demcal::calib::RunRequest>& r) {
+    return demcal::calib::run_plainly(r, demcal::calib::campaign_test_factory(config));
+  });
+  const auto figures = demcal::io::campaign_figures(result.summary, out);
+  REQUIRE(figures.size() == 3u);  // runs, widths, verification
+  CHECK(figures[0].path == out + "/adaptive_runs.png");
+  CHECK(figures[1].path == out + "/adaptive_width.png");
+  std::ifstream svg(out + "/adaptive_width.svg");
+  const std::string text{std::istreambuf_iterator<char>(svg), {}};
+  CHECK(text.find("widest 95 % interval (fraction of the range)") != std::string::npos);
+  CHECK(text.find("stopping width") != std::string::npos);
+  std::ifstream runs_svg(out + "/adaptive_runs.svg");
+  const std::string runs_text{std::istreambuf_iterator<char>(runs_svg), {}};
+  CHECK(runs_text.find("initial design (Latin hypercube and centre runs)") != std::string::npos);
+  CHECK(runs_text.find("adaptive runs") != std::string::npos);
+}
+
 TEST_CASE("Pareto chart: bars sorted by size with the largest on top, signs and significance in the labels, limits as lines") {
   const auto b = demcal::io::pareto_chart("t", "repose angle (deg)", {"A", "B", "C"}, {-3.0, 1.0, 2.0}, {true, false, false},
                                           {{"Lenth ME", 2.5}});

@@ -167,8 +167,22 @@ TEST_CASE("mixing test: air below the powder's suspension speed leaves it down, 
       CHECK(m.get<double>() >= -1e-9);
       CHECK(m.get<double>() <= 1.5);
     }
-  const double best = r.value("best_inlet_velocity");
-  CHECK((best == 1.0 || best == 8.0));
+  // The best speed is the one whose Lacey index, averaged over the last 40 % of its run (the default
+  // final_fraction), is the largest: recomputed here from each speed's time series.
+  double best_u = 0, best_m = -1;
+  for (const auto& speed : r.diagnostics["speeds"]) {
+    const auto& t = speed["time_s"];
+    const double end = t.back().get<double>();
+    double sum = 0;
+    int n = 0;
+    for (std::size_t k = 0; k < t.size(); ++k)
+      if (t[k].get<double>() >= 0.6 * end - 1e-12 && !speed["lacey"][k].is_null()) sum += speed["lacey"][k].get<double>(), ++n;
+    REQUIRE(n > 0);
+    CHECK(speed["final_lacey"].get<double>() == doctest::Approx(sum / n).epsilon(1e-12));
+    if (sum / n > best_m) best_m = sum / n, best_u = speed["inlet_velocity_m_per_s"].get<double>();
+  }
+  CHECK(r.value("best_inlet_velocity") == best_u);
+  CHECK(r.value("lacey_index") == doctest::Approx(best_m).epsilon(1e-12));
 }
 
 TEST_CASE("mixing config errors name the key") {

@@ -107,6 +107,7 @@ struct Outcome {
   const Eigen::MatrixXd& x;
   const std::vector<double>& y;
   double noise_floor = 0;
+  int initial_runs = 0;  // the Latin hypercube's and the centre's
 };
 
 // The stage's sections and summary, and the calibrated values: one factor gets a confidence interval
@@ -188,6 +189,7 @@ void report(Chain& chain, const doe::Coding& coding, const Outcome& o) {
   chain.result.report.sections.push_back(sec);
   chain.result.summary["adaptive"] = {{"test", st.test}, {"response", o.target.name}, {"unit", unit}, {"measured", o.target.target},
                                       {"rounds", o.rounds_json}, {"runs", jruns}, {"stop", o.stop}, {"factors", jf},
+                                      {"initial_runs", o.initial_runs}, {"width", st.width},
                                       {"reached", e.inversion.target_reached}, {"surrogate_sd", e.sd},
                                       {"hyperparameters", {{"signal_sd", h.signal_sd}, {"noise_sd", h.noise_sd}, {"length_scales", h.length_scales}}}};
 }
@@ -296,7 +298,8 @@ void Chain::adaptive() {
     x = grown;
     run_points(next);
   }
-  report(*this, coding, {gp_target(response, gp, target, spread), *gp, e, rounds, jrounds, stop, x, y, pure_error(x, y).floor});
+  report(*this, coding, {gp_target(response, gp, target, spread), *gp, e, rounds, jrounds, stop, x, y, pure_error(x, y).floor,
+                         initial + st.center_points});
 }
 
 }  // namespace demcal::calib::detail

@@ -88,6 +88,34 @@ Figure verification_figure(const json& v, const std::string& dir) {
   return {plot(p, dir + "/verification"), "Verification runs, their mean with its 95 % interval, against the measured value and its spread"};
 }
 
+// The adaptive stage: every run's response in run order (the initial design, then the rounds) against the
+// measured value, and the widest interval per round against the stopping width.
+std::vector<Figure> adaptive_figures(const json& a, const std::string& dir) {
+  const std::string quantity = fmt::format("{} ({})", a["response"].get<std::string>(), a["unit"].get<std::string>());
+  LinePlot runs{"Adaptive stage: the runs in order", "run", quantity, {}, {a["measured"]}, "measured"};
+  runs.integer_x = true;
+  const std::size_t initial = a["initial_runs"];
+  Series first{"initial design (Latin hypercube and centre runs)", {}, {}, Series::Style::points};
+  Series later{"adaptive runs", {}, {}, Series::Style::points};
+  for (std::size_t k = 0; k < a["runs"].size(); ++k) {
+    Series& s = k < initial ? first : later;
+    s.x.push_back(static_cast<double>(k + 1)), s.y.push_back(a["runs"][k]["y"]);
+  }
+  runs.series = {first};
+  if (!later.x.empty()) runs.series.push_back(later);
+  LinePlot width{"Adaptive stage: the widest interval across the contour", "runs so far", "widest 95 % interval (fraction of the range)", {},
+                 {a["width"]}, "stopping width"};
+  width.integer_x = true;
+  Series w{"widest interval at the round's calibrated point", {}, {}, Series::Style::points};
+  for (const auto& r : a["rounds"])
+    if (!r["widest"].is_null()) w.x.push_back(r["runs"]), w.y.push_back(r["widest"]);
+  width.series = {w};
+  std::vector<Figure> out{{plot(runs, dir + "/adaptive_runs"), "Adaptive stage: each run's response in run order, against the measured value"}};
+  if (!w.x.empty())
+    out.push_back({plot(width, dir + "/adaptive_width"), "Adaptive stage: the widest interval across the contour per round, against the stopping width"});
+  return out;
+}
+
 }  // namespace
 
 namespace {
@@ -205,6 +233,8 @@ std::vector<Figure> campaign_figures(const json& summary, const std::string& dir
     auto f = surface_figures(summary["surface"], dir + "/surface", summary["surface"]["test"].get<std::string>() + " surface");
     out.insert(out.end(), f.begin(), f.end());
   }
+  if (summary.contains("adaptive"))
+    for (auto& f : adaptive_figures(summary["adaptive"], dir)) out.push_back(f);
   if (summary.contains("joint")) {
     const json& responses = summary["joint"]["responses"];
     for (const auto& r : responses) {

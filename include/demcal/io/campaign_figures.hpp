@@ -2,7 +2,7 @@
 // sweep fits, screening Pareto chart, response surfaces ŷ(x_i, x_j | others at x̂) with the measured
 // contour ŷ = y* and the design points, surface residuals (vs ŷ and normal probability with Blom's
 // p_i = (i − 3/8)/(n + 1/4)), the joint stage's curves ŷ_k(x_i, x_j) = y*_k of every response on one
-// plot, verification runs.
+// plot, the adaptive stage's runs and interval widths, verification runs.
 #pragma once
 #include <nlohmann/json.hpp>
 #include <string>
