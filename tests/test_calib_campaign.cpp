@@ -10,6 +10,7 @@
 #include <map>
 #include <set>
 
+#include "campaign_fixture.hpp"
 #include "demcal/calib/campaign.hpp"
 #include "demcal/core/error.hpp"
 #include "demcal/core/json_field.hpp"
@@ -63,15 +64,7 @@ double value_of(const core::ParameterSet& s, const std::string& name) { return s
 // for values far below 1 such as these uncertainties.
 doctest::Approx relative(double value, double tolerance) { return doctest::Approx(value).epsilon(tolerance).scale(0); }
 
-// The config must be refused with an InputError naming `field`.
-void expect_field(const json& j, const std::string& field) {
-  try {
-    (void)calib::campaign_from_json(j);
-    FAIL("expected an InputError for ", field);
-  } catch (const core::InputError& e) {
-    CHECK(e.field() == field);
-  }
-}
+using test_support::expect_field;
 
 }  // namespace
 

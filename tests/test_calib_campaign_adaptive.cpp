@@ -9,6 +9,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "campaign_fixture.hpp"
 #include "demcal/calib/campaign.hpp"
 #include "demcal/calib/run_store.hpp"
 #include "demcal/core/error.hpp"
@@ -47,14 +48,7 @@ double true_angle(const core::ParameterSet& p) {
   return 20 + 40 * c + 50 * g + 100 * (g - 0.2) * (g - 0.2);
 }
 
-void expect_field(const json& j, const std::string& field) {
-  try {
-    (void)calib::campaign_from_json(j);
-    FAIL("expected an InputError for ", field);
-  } catch (const core::InputError& e) {
-    CHECK(e.field() == field);
-  }
-}
+using test_support::expect_field;
 
 }  // namespace
 

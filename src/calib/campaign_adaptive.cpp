@@ -150,15 +150,8 @@ void report(Chain& chain, const doe::Coding& coding, const Outcome& o) {
   for (int f = 0; f < k; ++f) {
     const std::size_t fs = static_cast<std::size_t>(f);
     const double half = std::isfinite(e.widths[f]) ? e.widths[f] * coding.half_range(fs) : NAN;
-    std::optional<double> u;
-    std::optional<core::Interval> iv;
-    if (point && point->identifiable) {
-      u = point->standard_uncertainty[0];
-      iv = confidence_interval(*point, 0, "inverse prediction from the Gaussian-process surrogate");
-    } else if (band.points > 0) {
-      iv = core::Interval{coding.to_natural(fs, band.min[f]), coding.to_natural(fs, band.max[f]),
-                          "solution-set range (band |y - y*| <= 1.96 sqrt(sigma^2 + sd_gp^2); not a confidence interval)"};
-    }
+    const auto [u, iv] = factor_interval(point ? &*point : nullptr, 0, "inverse prediction from the Gaussian-process surrogate", band, coding, fs,
+                                         "solution-set range (band |y - y*| <= 1.96 sqrt(sigma^2 + sd_gp^2); not a confidence interval)");
     chain.set(coding.factor(fs).name, xn[f], "adaptive Gaussian-process inversion", coding.factor(fs).low, coding.factor(fs).high, u, iv);
     ct.rows.push_back({coding.factor(fs).name, fixed(xn[f]), std::isfinite(half) ? fmt::format("[{}, {}]", fixed(xn[f] - half), fixed(xn[f] + half)) : "",
                        std::isfinite(e.widths[f]) ? fixed(e.widths[f], 3) : "", iv ? fmt::format("[{}, {}]", fixed(iv->low), fixed(iv->high)) : ""});

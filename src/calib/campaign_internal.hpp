@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "demcal/calib/campaign.hpp"
+#include "demcal/calib/inversion.hpp"
 #include "demcal/core/error.hpp"
 #include "demcal/core/parameter_set.hpp"
 #include "demcal/core/report.hpp"
@@ -39,6 +40,14 @@ json surface_summary(const stats::FittedModel& quad, const doe::Coding& c, const
                      double measured, const std::string& test, const std::string& response, const std::string& unit);
 stats::InverseUncertainty one_response_uncertainty(const Eigen::VectorXd& x, const Eigen::RowVectorXd& slope, double sigma, double se, int df);
 core::Interval confidence_interval(const stats::InverseUncertainty& u, Eigen::Index i, const std::string& how);
+// A calibrated factor's u and interval: the confidence interval of entry i when the inverse is a point
+// (`point` identifiable), else factor f's range over the solution band (kind `band_kind`), else neither.
+struct FactorInterval {
+  std::optional<double> u;
+  std::optional<core::Interval> interval;
+};
+FactorInterval factor_interval(const stats::InverseUncertainty* point, Eigen::Index i, const std::string& how, const SolutionBand& band,
+                               const doe::Coding& coding, std::size_t f, const std::string& band_kind);
 
 // The campaign's stages in order over one parameter set: each stage calibrates some parameters of
 // `current` and appends its sections to the report and its figures to the summary.

@@ -87,15 +87,8 @@ void Chain::joint() {
   json jf = json::array();
   for (std::size_t f = 0; f < k; ++f) {
     const Eigen::Index fi = static_cast<Eigen::Index>(f);
-    std::optional<double> uf;
-    std::optional<core::Interval> iv;
-    if (u.identifiable) {
-      uf = u.standard_uncertainty[fi];
-      iv = confidence_interval(u, fi, "joint fit, (J^T W J)^-1");
-    } else if (band.points > 0) {
-      iv = core::Interval{coding.to_natural(f, band.min[fi]), coding.to_natural(f, band.max[fi]),
-                          "solution-set range (not unique; band |y_k - y*_k| <= 1.96 sqrt(sigma_k^2 + se_k^2); not a confidence interval)"};
-    }
+    const auto [uf, iv] = factor_interval(&u, fi, "joint fit, (J^T W J)^-1", band, coding, f,
+                                          "solution-set range (not unique; band |y_k - y*_k| <= 1.96 sqrt(sigma_k^2 + se_k^2); not a confidence interval)");
     set(coding.factor(f).name, x_nat[fi], fmt::format("joint calibration to {} responses", m), coding.factor(f).low, coding.factor(f).high, uf, iv);
     ct.rows.push_back({coding.factor(f).name, fixed(x_nat[fi]), uf ? fixed(*uf, 3) : "",
                        iv ? fmt::format("[{}, {}]{}", fixed(iv->low), fixed(iv->high), u.identifiable ? "" : " (range)") : ""});

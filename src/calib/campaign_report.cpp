@@ -57,6 +57,14 @@ core::Interval confidence_interval(const stats::InverseUncertainty& u, Eigen::In
   return {u.low[i], u.high[i], fmt::format("95% confidence ({}; coverage factor {:.3g})", how, u.coverage_factor)};
 }
 
+FactorInterval factor_interval(const stats::InverseUncertainty* point, Eigen::Index i, const std::string& how, const SolutionBand& band,
+                               const doe::Coding& coding, std::size_t f, const std::string& band_kind) {
+  if (point && point->identifiable) return {point->standard_uncertainty[i], confidence_interval(*point, i, how)};
+  const auto fi = static_cast<Eigen::Index>(f);
+  if (band.points > 0) return {{}, core::Interval{coding.to_natural(f, band.min[fi]), coding.to_natural(f, band.max[fi]), band_kind}};
+  return {};
+}
+
 // One table of every calibrated parameter with its uncertainty and interval.
 void Chain::calibrated_table() {
   core::ReportTable t{"Calibrated parameters", {"parameter", "value", "unit", "u", "interval", "interval kind", "identified", "stage"}, {}};

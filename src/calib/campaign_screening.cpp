@@ -174,15 +174,8 @@ void Chain::screening_and_surface() {
   core::ReportTable it{"Inversion to the measured value", {"factor", "calibrated", "solution set min", "solution set max", "u", "interval"}, {}};
   for (std::size_t f = 0; f < lc.size(); ++f) {
     const Eigen::Index fi = static_cast<Eigen::Index>(f);
-    std::optional<double> u;
-    std::optional<core::Interval> iv;
-    if (point && point->identifiable) {
-      u = point->standard_uncertainty[0];
-      iv = confidence_interval(*point, 0, "inverse prediction from the response surface");
-    } else if (band.points > 0) {
-      iv = core::Interval{lc.to_natural(f, band.min[fi]), lc.to_natural(f, band.max[fi]),
-                          "solution-set range (band |y - y*| <= 1.96 sqrt(sigma^2 + se^2); not a confidence interval)"};
-    }
+    const auto [u, iv] = factor_interval(point ? &*point : nullptr, 0, "inverse prediction from the response surface", band, lc, f,
+                                         "solution-set range (band |y - y*| <= 1.96 sqrt(sigma^2 + se^2); not a confidence interval)");
     set(lc.factor(f).name, chosen[fi], "response-surface inversion (" + inv.rule + ")", lc.factor(f).low, lc.factor(f).high, u, iv);
     const bool has_set = inv.solution_min.size() == static_cast<Eigen::Index>(lc.size());
     it.rows.push_back({lc.factor(f).name, fixed(chosen[fi]), has_set ? fixed(lc.to_natural(f, inv.solution_min[fi])) : "",
