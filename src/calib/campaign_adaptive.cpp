@@ -277,8 +277,9 @@ void Chain::adaptive() {
     rounds.rows.push_back(row);
     jrounds.push_back({{"runs", y.size()}, {"calibrated", to_vector(xn)}, {"predicted", e.inversion.predicted.front()}, {"surrogate_sd", e.sd},
                        {"noise_sd", gp->hyperparameters().noise_sd}, {"widest", std::isfinite(e.widest) ? json(e.widest) : json(nullptr)}});
-    say("adaptive", fmt::format("round {}: {} runs, widest interval {} of its range", round, y.size(),
-                                std::isfinite(e.widest) ? fixed(e.widest, 3) : "(target not reached)"));
+    say("adaptive", fmt::format("round {}: {} runs, {}", round, y.size(),
+                                std::isfinite(e.widest) ? fmt::format("widest interval {} of its range", fixed(e.widest, 3))
+                                                        : std::string("the target is not reached inside the box")));
     if (e.widest <= st.width && settled) {
       stop = fmt::format("every factor's interval is within {} of its range, and the point moved less than that in the last round", st.width);
       break;
