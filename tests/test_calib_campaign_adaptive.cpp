@@ -67,8 +67,7 @@ TEST_CASE("adaptive stage: a noise-free polynomial is calibrated to the measured
   CHECK(a["runs"].size() < 30);
   CHECK(runs == a["runs"].size() + 3);  // the stage's runs and the verification's
   CHECK(result.verification_error < 0.002);
-  // The solution nearest the centre of the coded box lies on the contour: on a line of the 2-factor
-  // problem it is unique, so every calibrated point of the contour would not pass this.
+  // The calibrated values are this stage's, not a range centre left in place.
   CHECK(result.parameters.get("powder-powder.rolling_friction").stage == "adaptive Gaussian-process inversion");
 }
 

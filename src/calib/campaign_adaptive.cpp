@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
-#include <map>
 #include <memory>
 #include <random>
 
@@ -16,8 +15,6 @@
 namespace demcal::calib::detail {
 
 namespace {
-
-constexpr double z95 = 1.959963984540054;
 
 // The surrogate's calibrated point and how well the runs so far pin it down.
 struct AdaptiveEstimate {
@@ -43,9 +40,7 @@ ResponseTarget gp_target(const std::string& response, const std::shared_ptr<cons
 // 2·1.96·sd·|g_d|/|g|² coded units, the fraction of its range (2 coded units) half that.
 AdaptiveEstimate estimate(const ResponseTarget& target, const stats::GaussianProcess& gp, int k, std::uint64_t seed) {
   AdaptiveEstimate e;
-  InversionOptions io;
-  io.seed = seed;
-  io.tolerance = std::max(1e-6, 1e-3 * std::abs(target.target));
+  InversionOptions io = one_target_inversion(seed, target.target);
   io.solution_samples = 60;
   e.inversion = invert({target}, k, io);
   const Eigen::VectorXd& x = e.inversion.chosen;
@@ -53,7 +48,7 @@ AdaptiveEstimate estimate(const ResponseTarget& target, const stats::GaussianPro
   e.gradient = gp.mean_gradient(x);
   const double g2 = e.gradient.squaredNorm();
   e.widths = Eigen::VectorXd::Constant(k, INFINITY);
-  if (g2 > 0 && e.inversion.target_reached) e.widths = (z95 * e.sd / g2) * e.gradient.cwiseAbs();
+  if (g2 > 0 && e.inversion.target_reached) e.widths = (stats::z_975 * e.sd / g2) * e.gradient.cwiseAbs();
   e.widest = e.widths.maxCoeff();
   return e;
 }
@@ -97,6 +92,17 @@ Eigen::MatrixXd next_points(stats::GaussianProcess gp, const Eigen::VectorXd& at
   return chosen;
 }
 
+// The noise the replicated runs (equal coded points) show, as a floor for the surrogate's σ_n: the lower
+// limit of a one-sided 90 % interval of σ from their pooled pure error, s·√(ν / χ²₀.₉(ν)).
+// Without it the maximum likelihood of a few runs in many factors often explains the noise as signal
+// (σ_n → 0) and the surrogate claims a precision its runs do not have.
+double noise_floor(const Eigen::MatrixXd& x, const std::vector<double>& y) {
+  const stats::PureError pe = stats::pure_error(x, Eigen::Map<const Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(y.size())));
+  if (pe.df == 0) return 0.0;
+  const double sd = std::sqrt(pe.ss / pe.df);
+  return sd * std::sqrt(pe.df / stats::chi2_quantile(0.9, pe.df));
+}
+
 struct Outcome {
   ResponseTarget target;
   const stats::GaussianProcess& gp;
@@ -106,7 +112,7 @@ struct Outcome {
   std::string stop;
   const Eigen::MatrixXd& x;
   const std::vector<double>& y;
-  double noise_floor = 0;
+  const std::vector<std::uint64_t>& seeds;  // of each run
   int initial_runs = 0;  // the Latin hypercube's and the centre's
 };
 
@@ -126,17 +132,16 @@ void report(Chain& chain, const doe::Coding& coding, const Outcome& o) {
   json jruns = json::array();
   for (Eigen::Index r = 0; r < o.x.rows(); ++r) {
     const Eigen::VectorXd n = coding.point_to_natural(o.x.row(r).transpose());
-    std::vector<std::string> row{std::to_string(r + 1), std::to_string(chain.config.seed + static_cast<std::uint64_t>(r))};
+    const std::uint64_t seed = o.seeds[static_cast<std::size_t>(r)];
+    std::vector<std::string> row{std::to_string(r + 1), std::to_string(seed)};
     for (int f = 0; f < k; ++f) row.push_back(fixed(n[f]));
     row.push_back(fixed(o.y[static_cast<std::size_t>(r)]));
     runs.rows.push_back(row);
-    jruns.push_back({{"x", to_vector(n)}, {"y", o.y[static_cast<std::size_t>(r)]}, {"seed", chain.config.seed + static_cast<std::uint64_t>(r)}});
+    jruns.push_back({{"x", to_vector(n)}, {"y", o.y[static_cast<std::size_t>(r)]}, {"seed", seed}});
   }
   sec.tables.push_back(runs);
 
-  InversionOptions io;
-  io.seed = chain.config.seed;
-  io.tolerance = std::max(1e-6, 1e-3 * std::abs(o.target.target));
+  const InversionOptions io = one_target_inversion(chain.config.seed, o.target.target);
   std::optional<stats::InverseUncertainty> point;
   SolutionBand band;
   if (k == 1 && e.inversion.target_reached) {
@@ -172,7 +177,7 @@ void report(Chain& chain, const doe::Coding& coding, const Outcome& o) {
       fmt::format("Surrogate: kriging with a nugget, maximum likelihood: signal sd {} {}, noise sd {} {} ({}), length scales (coded) {}.",
                   fixed(h.signal_sd, 3), unit, fixed(h.noise_sd, 3), unit,
                   st.noise_sd ? "as stated in adaptive.noise_sd"
-                              : fmt::format("estimated, at least {} {}: the lower 90 % limit from the replicated runs' pure error", fixed(o.noise_floor, 3), unit),
+                              : fmt::format("estimated, at least {} {}: the lower 90 % limit from the replicated runs' pure error", fixed(noise_floor(o.x, o.y), 3), unit),
                   lengths),
       "Interval across the contour: where the calibrated point moves for the surrogate's 95 % error at it, 1.96 sd |g_f| / |g|^2 "
       "(g the surrogate's gradient, coded), the measure the stage stops on (adaptive.width). It leaves out the measurement's spread "
@@ -185,36 +190,6 @@ void report(Chain& chain, const doe::Coding& coding, const Outcome& o) {
                                       {"initial_runs", o.initial_runs}, {"width", st.width},
                                       {"reached", e.inversion.target_reached}, {"surrogate_sd", e.sd},
                                       {"hyperparameters", {{"signal_sd", h.signal_sd}, {"noise_sd", h.noise_sd}, {"length_scales", h.length_scales}}}};
-}
-
-// The noise the replicated runs (equal coded points) show, as a floor for the surrogate's σ_n: the lower
-// limit of a one-sided 90 % interval of σ from their pooled pure error, s·√(ν / χ²₀.₉(ν)). Without it the
-// maximum likelihood of a few runs in many factors often explains the noise as signal (σ_n → 0) and
-// the surrogate claims a precision its runs do not have.
-struct PureError {
-  double sd = 0, floor = 0;
-  int df = 0;
-};
-PureError pure_error(const Eigen::MatrixXd& x, const std::vector<double>& y) {
-  std::map<std::vector<double>, std::vector<double>> groups;
-  for (Eigen::Index r = 0; r < x.rows(); ++r) {
-    std::vector<double> key(static_cast<std::size_t>(x.cols()));
-    for (Eigen::Index d = 0; d < x.cols(); ++d) key[static_cast<std::size_t>(d)] = x(r, d);
-    groups[key].push_back(y[static_cast<std::size_t>(r)]);
-  }
-  double ss = 0;
-  PureError pe;
-  for (const auto& [key, ys] : groups) {
-    if (ys.size() < 2) continue;
-    double mean = 0;
-    for (double v : ys) mean += v / static_cast<double>(ys.size());
-    for (double v : ys) ss += (v - mean) * (v - mean);
-    pe.df += static_cast<int>(ys.size()) - 1;
-  }
-  if (pe.df == 0) return pe;
-  pe.sd = std::sqrt(ss / pe.df);
-  pe.floor = pe.sd * std::sqrt(pe.df / stats::chi2_quantile(0.9, pe.df));
-  return pe;
 }
 
 }  // namespace
@@ -235,12 +210,14 @@ void Chain::adaptive() {
   Eigen::MatrixXd x = Eigen::MatrixXd::Zero(initial + st.center_points, k);
   x.topRows(initial) = lhs;
   std::vector<double> y;
+  std::vector<std::uint64_t> seeds;
   auto run_points = [&](const Eigen::MatrixXd& coded) {
     std::vector<RunRequest> reqs;
     for (Eigen::Index r = 0; r < coded.rows(); ++r) {
       core::ParameterSet s = current;
       for (int f = 0; f < k; ++f) set_into(s, coding.factor(static_cast<std::size_t>(f)).name, coding.to_natural(static_cast<std::size_t>(f), coded(r, f)));
-      reqs.push_back(request(st.test, s, config.seed + y.size() + static_cast<std::uint64_t>(r)));
+      seeds.push_back(config.seed + seeds.size());
+      reqs.push_back(request(st.test, s, seeds.back()));
     }
     for (double v : run_batch(reqs, response, per_si)) y.push_back(v);
   };
@@ -261,7 +238,7 @@ void Chain::adaptive() {
     const Eigen::VectorXd yv = Eigen::Map<const Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(y.size()));
     stats::GpOptions go;
     go.seed = config.seed;
-    go.min_noise_sd = pure_error(x, y).floor;
+    go.min_noise_sd = noise_floor(x, y);
     go.known_noise_sd = st.noise_sd;
     gp = std::make_shared<const stats::GaussianProcess>(stats::GaussianProcess::fit(x, yv, go));
     const Eigen::VectorXd previous = e.inversion.chosen;
@@ -292,8 +269,7 @@ void Chain::adaptive() {
     x = grown;
     run_points(next);
   }
-  report(*this, coding, {gp_target(response, gp, target, spread), *gp, e, rounds, jrounds, stop, x, y, pure_error(x, y).floor,
-                         initial + st.center_points});
+  report(*this, coding, {gp_target(response, gp, target, spread), *gp, e, rounds, jrounds, stop, x, y, seeds, initial + st.center_points});
 }
 
 }  // namespace demcal::calib::detail

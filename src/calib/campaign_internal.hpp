@@ -40,6 +40,8 @@ json surface_summary(const stats::FittedModel& quad, const doe::Coding& c, const
                      double measured, const std::string& test, const std::string& response, const std::string& unit);
 stats::InverseUncertainty one_response_uncertainty(const Eigen::VectorXd& x, const Eigen::RowVectorXd& slope, double sigma, double se, int df);
 core::Interval confidence_interval(const stats::InverseUncertainty& u, Eigen::Index i, const std::string& how);
+// Inversion of one fitted response to `target`: "reached" within 0.1 % of it (at least 1e-6, for a target of 0).
+InversionOptions one_target_inversion(std::uint64_t seed, double target);
 // A calibrated factor's u and interval: the confidence interval of entry i when the inverse is a point
 // (`point` identifiable), else factor f's range over the solution band (kind `band_kind`), else neither.
 struct FactorInterval {

@@ -6,6 +6,7 @@
 
 #include "campaign_internal.hpp"
 #include "demcal/doe/path.hpp"
+#include "demcal/stats/distributions.hpp"
 
 namespace demcal::calib::detail {
 
@@ -23,7 +24,7 @@ Eigen::VectorXd Chain::steepest_path(const PathRequest& pr) {
   const doe::Design path = doe::steepest_path(coding, pr.coefficients, po);
   const auto n_steps = static_cast<Eigen::Index>(path.runs());
   const double se = pr.noise_sd > 0 ? pr.noise_sd / std::sqrt(static_cast<double>(pr.replicates)) : 0;
-  const double z = 1.959963984540054, direction = po.ascent ? 1 : -1;
+  const double z = stats::z_975, direction = po.ascent ? 1 : -1;
   const Eigen::Index per_round = std::max<Eigen::Index>(1, (config.jobs + pr.replicates - 1) / pr.replicates);
   say("steepest ascent", fmt::format("up to {} steps along the path, {} at a time", n_steps, per_round));
 

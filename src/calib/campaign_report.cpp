@@ -1,4 +1,5 @@
 // The campaign report's shared pieces: number format, ANOVA and fit summaries, surface data, intervals, the final table.
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 
@@ -55,6 +56,13 @@ stats::InverseUncertainty one_response_uncertainty(const Eigen::VectorXd& x, con
 
 core::Interval confidence_interval(const stats::InverseUncertainty& u, Eigen::Index i, const std::string& how) {
   return {u.low[i], u.high[i], fmt::format("95% confidence ({}; coverage factor {:.3g})", how, u.coverage_factor)};
+}
+
+InversionOptions one_target_inversion(std::uint64_t seed, double target) {
+  InversionOptions io;
+  io.seed = seed;
+  io.tolerance = std::max(1e-6, 1e-3 * std::abs(target));
+  return io;
 }
 
 FactorInterval factor_interval(const stats::InverseUncertainty* point, Eigen::Index i, const std::string& how, const SolutionBand& band,

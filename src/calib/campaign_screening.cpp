@@ -88,8 +88,8 @@ void Chain::screening_and_surface() {
   // What this screening could see, from its own residual scatter: a reader of "not significant"
   // needs to know how large an effect that rules out.
   json detect = nullptr;
-  if (fm.df_residual > 0 && fm.sse > 0) {
-    const double rmse = std::sqrt(fm.sse / fm.df_residual);
+  const double rmse = fm.df_residual > 0 ? std::sqrt(fm.sse / fm.df_residual) : 0.0;
+  if (rmse > 0) {
     const auto p = stats::screening_power(size, reps, sc.effect_of_interest.value_or(0.0), rmse, sc.alpha, sc.power);
     detect = {{"residual_sd", rmse}, {"power", sc.power}, {"detectable_effect", p.detectable_effect}, {"df", fm.df_residual}};
     std::string note = fmt::format("From the residual sd {} {} ({} df): an effect of {} {} or more is detected with power {} at alpha = {}.",
@@ -118,8 +118,7 @@ void Chain::screening_and_surface() {
   // Stage 3: steepest ascent (or descent) towards the measured value from the centre (campaign_path.cpp).
   Eigen::VectorXd best_coded = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(coding.size()));
   if (config.ascent.enabled) {
-    const double noise = fm.df_residual > 0 ? std::sqrt(fm.sse / fm.df_residual) : 0.0;
-    best_coded = steepest_path({coding, b, significant, fm.coefficients[0], target, noise, reps, response});
+    best_coded = steepest_path({coding, b, significant, fm.coefficients[0], target, rmse, reps, response});
   }
 
   // Stage 4: Box–Behnken (CCD for two factors) about the best point, inside the screened ranges.
@@ -155,9 +154,7 @@ void Chain::screening_and_surface() {
                                     {fit_quality(qa), seed_note(surface_requests)}});
 
   // Stage 5: inversion to the measured value.
-  InversionOptions io;
-  io.seed = config.seed;
-  io.tolerance = std::max(1e-6, 1e-3 * std::abs(target));
+  const InversionOptions io = one_target_inversion(config.seed, target);
   ResponseTarget rt = model_target(response, quad, target);
   rt.spread = sc.measured.spread * per_si;
   const InversionResult inv = invert({rt}, static_cast<int>(lc.size()), io);

@@ -36,6 +36,31 @@ const AnovaRow& AnovaTable::term(const std::string& source) const {
   throw InputError("anova", "no term named " + source);
 }
 
+PureError pure_error(const Eigen::MatrixXd& x, const Eigen::VectorXd& y) {
+  const auto n = static_cast<int>(x.rows());
+  std::vector<int> group(static_cast<std::size_t>(n), -1);
+  int groups = 0;
+  for (int i = 0; i < n; ++i) {
+    if (group[i] >= 0) continue;
+    group[i] = groups;
+    for (int j = i + 1; j < n; ++j)
+      if (group[j] < 0 && (x.row(i) - x.row(j)).cwiseAbs().maxCoeff() < 1e-9) group[j] = groups;
+    ++groups;
+  }
+  PureError pe;
+  pe.df = n - groups;
+  for (int g = 0; g < groups && pe.df > 0; ++g) {
+    double s = 0;
+    int c = 0;
+    for (int i = 0; i < n; ++i)
+      if (group[i] == g) s += y[i], ++c;
+    const double gm = s / c;
+    for (int i = 0; i < n; ++i)
+      if (group[i] == g) pe.ss += (y[i] - gm) * (y[i] - gm);
+  }
+  return pe;
+}
+
 AnovaTable anova(const FittedModel& fm) {
   const int n = fm.runs();
   const double mean = fm.y.mean();
@@ -67,29 +92,10 @@ AnovaTable anova(const FittedModel& fm) {
   t.residual = AnovaRow{"Residual", fm.sse, fm.df_residual, mse, nan, nan};
   t.total = AnovaRow{"Cor Total", sst, n - 1, nan, nan, nan};
 
-  // Pure error from runs at identical settings.
-  std::vector<int> group(n, -1);
-  int groups = 0;
-  for (int i = 0; i < n; ++i) {
-    if (group[i] >= 0) continue;
-    group[i] = groups;
-    for (int j = i + 1; j < n; ++j)
-      if (group[j] < 0 && (fm.x.row(i) - fm.x.row(j)).cwiseAbs().maxCoeff() < 1e-9)
-        group[j] = groups;
-    ++groups;
-  }
-  const int df_pe = n - groups;
+  const PureError pe = pure_error(fm.x, fm.y);
+  const int df_pe = pe.df;
   if (df_pe > 0) {
-    double ss_pe = 0;
-    for (int g = 0; g < groups; ++g) {
-      double s = 0;
-      int c = 0;
-      for (int i = 0; i < n; ++i)
-        if (group[i] == g) s += fm.y[i], ++c;
-      const double gm = s / c;
-      for (int i = 0; i < n; ++i)
-        if (group[i] == g) ss_pe += (fm.y[i] - gm) * (fm.y[i] - gm);
-    }
+    const double ss_pe = pe.ss;
     const int df_lof = fm.df_residual - df_pe;
     t.pure_error = AnovaRow{"Pure Error", ss_pe, df_pe, ss_pe / df_pe, nan, nan};
     if (df_lof > 0)

@@ -38,6 +38,13 @@ struct AnovaTable {
 
 AnovaTable anova(const FittedModel& fm);
 
+// Pure error of runs at identical settings (rows of x equal within 1e-9): SS_PE and its df = n − groups.
+struct PureError {
+  double ss = 0;
+  int df = 0;
+};
+PureError pure_error(const Eigen::MatrixXd& x, const Eigen::VectorXd& y);
+
 // Lenth (1989) pseudo standard error for unreplicated two-level designs, effects = 2·b.
 // s0 = 1.5·median|c|, PSE = 1.5·median{|c| : |c| < 2.5 s0}, d = m/3,
 // ME = t(0.975, d)·PSE, SME = t((1 + 0.95^(1/m))/2, d)·PSE.

@@ -19,5 +19,7 @@ double normal_two_sided(double z);
 double t_two_sided(double t, double df);
 // Quantile of the standard normal distribution.
 double normal_quantile(double q);
+// z such that Φ(z) = 0.975: the half-width of a two-sided 95 % normal interval, in sd.
+inline constexpr double z_975 = 1.959963984540054;
 
 }  // namespace demcal::stats
