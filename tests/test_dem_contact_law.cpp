@@ -80,13 +80,21 @@ TEST_CASE("mindlin: spring, Coulomb cap, rotation into the contact plane") {
   CHECK(h.norm() == doctest::Approx(1e-6));
 }
 
-TEST_CASE("rolling: type A torque magnitude, direction, cap, type C limit") {
-  const Vec3 w(0, 5.0, 0);
-  Vec3 t = rolling_constant_torque(w, 0.3, 2.0, 1e-3, 1e6, 1e-6);
-  CHECK(t.y() == doctest::Approx(-0.3 * 2.0 * 1e-3));
-  // Tiny ω: the torque is capped so it cannot reverse the rotation within one step.
-  t = rolling_constant_torque(Vec3(0, 1e-6, 0), 0.3, 2.0, 1e-3, 1e6, 1e-6);
-  CHECK(std::abs(t.y()) * 1e6 * 1e-6 == doctest::Approx(1e-6));
+TEST_CASE("rolling: type A moment, its implicit slowing of the spin, type C limit") {
+  CHECK(rolling_constant_moment(0.3, 2.0, 1e-3, 1e6) == doctest::Approx(0.3 * 2.0 * 1e-3));
+  CHECK(rolling_constant_moment(0.3, 2.0, 1e-3, 0.0) == 0.0);  // a body that cannot turn
+  // A fast spin loses h·M/I along itself: 5 rad/s − 1e-6 s · 6e-4 N·m · 1e6 /(kg·m²) = 4.9994 rad/s.
+  double w[3] = {3.0, 4.0, 0.0};
+  rolling_friction_kick(w, 6e-4, 1e6, 1e-6);
+  CHECK(std::hypot(w[0], w[1]) == doctest::Approx(5.0 - 6e-4));
+  CHECK(w[0] / w[1] == doctest::Approx(0.75));
+  // A spin the moment would reverse within the half-step stops instead.
+  double slow[3] = {0.0, 1e-4, 0.0};
+  rolling_friction_kick(slow, 6e-4, 1e6, 1e-6);
+  CHECK(slow[1] == 0.0);
+  double free_spin[3] = {0.0, 1e-4, 0.0};
+  rolling_friction_kick(free_spin, 0.0, 1e6, 1e-6);
+  CHECK(free_spin[1] == 1e-4);
   Vec3 m = Vec3::Zero();
   const Vec3 n = Vec3::UnitZ();
   const double kr = 10.0, mmax = 1e-3;

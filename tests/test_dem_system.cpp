@@ -172,6 +172,52 @@ TEST_CASE("type A rolling friction stops a rolling sphere at the energy-balance 
   }
 }
 
+namespace {
+// A sphere that cannot slip (μs 1) at rest on a plate under gravity tilted by θ (an incline), after
+// t_end [s] of type A rolling friction μr: how far it moved down the slope [m].
+double roll_down_slope(double theta_deg, double mu_r, RollingModel model, double t_end) {
+  const double th = theta_deg * M_PI / 180;
+  PairParams p;
+  p.restitution = 0.5;
+  p.static_friction = 1.0;
+  p.rolling_friction = mu_r;
+  p.rolling = model;
+  System s = make_system(p, Vec3(9.81 * std::sin(th), 0, -9.81 * std::cos(th)));
+  s.add_wall(PlaneWall{Vec3::Zero(), Vec3::UnitZ(), 0});
+  const double m = glass.density * 4.0 / 3.0 * M_PI * R * R * R;
+  const double estar = effective_youngs_modulus(glass, glass);
+  SphereSpec sp;
+  sp.radius = R;
+  sp.position = Vec3(0, 0, R - std::pow(m * 9.81 * std::cos(th) / (4.0 / 3.0 * estar * std::sqrt(R)), 2.0 / 3.0));
+  s.add_sphere(sp);
+  s.set_time_step(0.2 * s.rayleigh_time());
+  s.run(static_cast<long>(t_end / s.time_step()));
+  return s.position(0).x();
+}
+}  // namespace
+
+TEST_CASE("type A rolling friction holds a sphere on a slope below atan(mu_r) and lets it roll above at the analytic rate") {
+  // The sphere rolls when the slope's torque m·g·sinθ·R beats the rolling moment μr·m·g·cosθ·R, i.e.
+  // tanθ > μr; then a = g(sinθ − μr cosθ)/(1 + I/mR²) = g(sinθ − μr cosθ)/1.4. Below that it must
+  // stay put; the explicit form (the torque from the spin at the step's start) does not: its spin
+  // flips each step and it creeps, at a speed that grows with the time step.
+  const double mu_r = 0.2, t_end = 0.2;
+  for (const double theta_deg : {8.0, 20.0}) {
+    const double x = roll_down_slope(theta_deg, mu_r, RollingModel::constant_torque, t_end);
+    const double th = theta_deg * M_PI / 180;
+    const double expected = std::max(0.0, 0.5 * 9.81 * (std::sin(th) - mu_r * std::cos(th)) / 1.4 * t_end * t_end);
+    MESSAGE(fmt::format("slope {} deg (atan mu_r = {:.2f} deg): moved {:.4g} m in {} s, analytic {:.4g} m", theta_deg,
+                        std::atan(mu_r) * 180 / M_PI, x, t_end, expected));
+    if (expected == 0.0)
+      CHECK(std::abs(x) < 1e-3 * R);  // the tangential spring's give, no roll
+    else
+      CHECK(x == doctest::Approx(expected).epsilon(0.03));
+  }
+  const double creep = roll_down_slope(8.0, mu_r, RollingModel::constant_torque_explicit, t_end);
+  MESSAGE(fmt::format("explicit type A on the 8 deg slope: moved {:.4g} m in {} s", creep, t_end));
+  CHECK(creep > 1e-3 * R);
+}
+
 TEST_CASE("1 and 2 threads give the same run (periodic, floor; JKR and type C, and the plain Hertz-Mindlin kernel)") {
   // The general law, and plain Hertz–Mindlin, which runs the separate pair kernel. The third run
   // changes its team every 50 steps, as the team sizer does when another process takes a core.

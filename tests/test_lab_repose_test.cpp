@@ -189,18 +189,27 @@ TEST_CASE("repose test: the angle rises with powder-powder rolling friction") {
 }
 
 TEST_CASE("repose test: the angle rises with JKR surface energy") {
-  // γ = 0.3 J/m² (Table 5's high level) builds a cohesive tower with overhangs on this small plate that
-  // the silhouette fit cannot read; 0.1 J/m² (its low level) already shows the trend. It is shown at
+  // γ = 0.3 J/m² (Table 5's high level) builds a cohesive tower with overhangs on this small plate;
+  // 0.1 J/m² (its low level) already shows the trend. It is shown at
   // μr 0.05: at μr 0.35 rolling resistance already holds the slope and γ = 0.1 adds only about 1.5°
   // (40.0° → 41.5° over these five seeds), less than one heap's noise, so that contrast passed or
   // failed with the compiler's choice of fused multiply-adds. At μr 0.05 it is 22° → 50°.
   // A 400-particle heap is one realization of a chaotic pour (a last-bit change in the arithmetic
   // gives another heap, with a sector spread of up to 8°), so the trend is a significant rise of the
-  // mean over five pour seeds (one-sided Welch t test at 5 %), not a margin on one heap.
+  // mean over five pour seeds (one-sided Welch t test at 5 %), not a margin on one heap. The cohesive
+  // heap stands with overhangs that leave a quarter sector too few surface points, so the heaps are
+  // read as the test reads them by default: one fit over every azimuth.
+  auto run = [](double gamma, std::uint64_t seed) {
+    auto c = tiny_config();
+    c.measurement.sectors = 1;
+    RunOptions o;
+    o.seed = seed;
+    return ReposeTest(c).run(test_parameters(0.05, gamma), o);
+  };
   std::vector<double> none, sticky;
   for (std::uint64_t seed : {1, 2, 3, 4, 5}) {
-    const Responses n = run_tiny(0.05, 0.0, seed);
-    const Responses s = run_tiny(0.05, 0.1, seed);
+    const Responses n = run(0.0, seed);
+    const Responses s = run(0.1, seed);
     MESSAGE("seed ", seed, ": gamma = 0: ", summary(n));
     MESSAGE("seed ", seed, ": gamma = 0.1 J/m^2: ", summary(s));
     CHECK(s.diagnostics["powder_powder_normal_model"] == "jkr");
@@ -277,6 +286,7 @@ TEST_CASE("repose test: bad configs are InputErrors naming the field") {
                "repose.geometry.funnel_outlet_diameter");  // 7.4 mm spheres do not fit the 10 mm outlet box
   expect_field([] { auto c = tiny_config(); c.catch_floor_depth = 1e-4; ReposeTest t(c); }, "repose.catch_floor_depth");
   expect_field([] { auto c = tiny_config(); c.measurement.fit_high = 1.5; ReposeTest t(c); }, "repose.measurement.fit_low");
+  expect_field([] { auto c = tiny_config(); c.time_step_fraction = 0.8; ReposeTest t(c); }, "repose.time_step_fraction");
 
   nlohmann::json j = {{"geometry", geometry_file}, {"quick", {{"powder_mass", -0.001}}}};
   expect_field([&] { ReposeTestConfig c; from_json(j, c); }, "repose.quick.powder_mass");

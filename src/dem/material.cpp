@@ -30,10 +30,11 @@ void require_non_negative(std::string_view field, double v) {
 
 constexpr std::array<std::pair<std::string_view, NormalModel>, 2> normal_registry{{
     {"hertz", NormalModel::hertz}, {"jkr", NormalModel::jkr}}};
-constexpr std::array<std::pair<std::string_view, RollingModel>, 3> rolling_registry{{
+constexpr std::array<std::pair<std::string_view, RollingModel>, 4> rolling_registry{{
     {"none", RollingModel::none},
     {"type_a", RollingModel::constant_torque},
-    {"type_c", RollingModel::epsd}}};
+    {"type_c", RollingModel::epsd},
+    {"type_a_explicit", RollingModel::constant_torque_explicit}}};
 
 template <class Registry>
 auto lookup(const Registry& reg, std::string_view kw, std::string_view field) {

@@ -34,6 +34,7 @@ System::System(InteractionTable table, SystemOptions options)
       if ((q.normal == NormalModel::jkr && q.surface_energy > 0.0) || q.restitution_velocity_exponent > 0.0 ||
           q.rolling != RollingModel::none)
         plain_pairs_ = false;
+      if (q.rolling == RollingModel::constant_torque) implicit_rolling_ = true;
     }
 }
 
@@ -58,6 +59,7 @@ std::size_t System::add_sphere(const SphereSpec& s) {
   w_.push_back(s.angular_velocity);
   f_.push_back(Vec3::Zero());
   t_.push_back(Vec3::Zero());
+  roll_moment_.push_back(0.0);
   external_f_.push_back(Vec3::Zero());
   group_ref_.push_back(Vec3::Zero());
   x_build_.push_back(s.position);

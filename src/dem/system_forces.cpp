@@ -25,7 +25,7 @@ using detail::rigid_velocity;
 
 // The half-kicks of free spheres moved by F/m + g alone, over flat arrays (3 doubles a particle),
 // so that GCC vectorises them: v += Δt/2·(F/m + g) (v unchanged where 1/m = 0, a fixed sphere with
-// a velocity), ω += Δt/2·T/I, as System::half_kick.
+// a velocity), ω += Δt/2·T/I then type A's slowing, as System::half_kick.
 struct FlatKickArrays {
   double* x;
   double* v;
@@ -35,6 +35,7 @@ struct FlatKickArrays {
   const double* x_build;
   const double* inv_mass;
   const double* inv_inertia;
+  const double* roll_moment;
   double half;
   Vec3 g;
 };
@@ -70,8 +71,8 @@ constexpr std::size_t wall_prefetch_rows = 16;
 // One of the two half-kicks over particles [i0, i1). The opening one (opening = true) also drifts,
 // x += Δt·v, and returns the largest |x − x_build|² [m²]; the closing one returns 0 if x, v and ω
 // of every particle are finite, else 1 (by the sum of u − u, which is NaN for a non-finite u).
-template <bool opening>
-double flat_half_kicks(const FlatKickArrays& a, std::size_t i0, std::size_t i1, double dt) {
+template <bool opening, bool implicit_rolling>
+double flat_half_kicks_with(const FlatKickArrays& a, std::size_t i0, std::size_t i1, double dt) {
   double result = 0.0;
   double* __restrict x = a.x;
   double* __restrict v = a.v;
@@ -81,9 +82,11 @@ double flat_half_kicks(const FlatKickArrays& a, std::size_t i0, std::size_t i1, 
   const double* __restrict xb = a.x_build;
   const double* __restrict im = a.inv_mass;
   const double* __restrict ii = a.inv_inertia;
+  const double* __restrict rm = a.roll_moment;
 #pragma omp simd reduction(max : result)
   for (std::size_t i = i0; i < i1; ++i) {
-    flat_half_kick(v + 3 * i, w + 3 * i, f + 3 * i, t + 3 * i, im[i], ii[i], a.half, a.g);
+    flat_half_kick<implicit_rolling>(v + 3 * i, w + 3 * i, f + 3 * i, t + 3 * i, im[i], ii[i], implicit_rolling ? rm[i] : 0.0,
+                                      a.half, a.g);
     double r = 0.0;
     for (int c = 0; c < 3; ++c) {
       if constexpr (opening) {
@@ -99,11 +102,17 @@ double flat_half_kicks(const FlatKickArrays& a, std::size_t i0, std::size_t i1, 
   }
   return result;
 }
+// Without implicit type A (roll_moment null) the kick skips its per-particle square root.
+template <bool opening>
+double flat_half_kicks(const FlatKickArrays& a, std::size_t i0, std::size_t i1, double dt) {
+  return a.roll_moment ? flat_half_kicks_with<opening, true>(a, i0, i1, dt) : flat_half_kicks_with<opening, false>(a, i0, i1, dt);
+}
 }  // namespace
 
 FlatKickArrays System::flat_kick_arrays() {
   return FlatKickArrays{flat(x_), flat(v_), flat(w_), flat(f_), flat(t_), flat(x_build_),
-                        inv_mass_.data(), inv_inertia_.data(), 0.5 * dt_, options_.gravity};
+                        inv_mass_.data(), inv_inertia_.data(), implicit_rolling_ ? roll_moment_.data() : nullptr, 0.5 * dt_,
+                        options_.gravity};
 }
 
 [[gnu::always_inline]] inline bool System::near_a_plane_wall(std::size_t i) const {
@@ -135,7 +144,7 @@ ContactInput System::wall_contact_input(std::size_t i, const Vec3& normal, doubl
   return in;
 }
 
-void System::add_plane_walls(std::size_t i, Vec3& f, Vec3& t, double& worst, std::size_t& count) {
+void System::add_plane_walls(std::size_t i, Vec3& f, Vec3& t, double& moment, double& worst, std::size_t& count) {
   const std::size_t nw = walls_.size();
   const double ri = radius_[i];
   for (std::size_t k = 0; k < nw; ++k) {
@@ -158,6 +167,7 @@ void System::add_plane_walls(std::size_t i, Vec3& f, Vec3& t, double& worst, std
     if (act) {
       f += out.force;
       t += out.roll_torque_i - in.lever_i * in.n.cross(out.force);
+      moment += out.roll_moment_i;
       wall_slot_[s] = out.force;
       ++count;
     } else {
@@ -183,7 +193,8 @@ ContactHistory System::carried_mesh_history(const std::vector<MeshContactState>&
   return best ? best->history : ContactHistory{};
 }
 
-void System::add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& worst, std::size_t& count) {
+void System::add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& moment, double& worst,
+                               std::size_t& count) {
   const std::size_t nm = meshes_.size();
   const double ri = radius_[i];
   for (std::size_t k = 0; k < nm; ++k) {
@@ -217,6 +228,7 @@ void System::add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& worst, s
       if (!evaluate_contact(pc, in, state.history, out)) continue;
       f += out.force;
       t += out.roll_torque_i - in.lever_i * in.n.cross(out.force);
+      moment += out.roll_moment_i;
       slot += out.force;
       ++count;
       state.overlap = overlap;
@@ -446,14 +458,15 @@ void System::plain_row_pass(const ForcePass& c, std::size_t me, double& worst, s
   }
   const double ri = radius_[i];
   Quad fq{}, tq{};
+  double moment = 0.0;  // walls only: the plain kernel's pairs have no rolling friction
   for (std::uint32_t p = row_start_[i]; p < row_start_[i + 1]; ++p)
     add_pair_result<false>(pair_lines + 8 * std::size_t{p}, ri, fq, tq);
   if (group_of_[i] < 0) {  // a glued bed does not touch the walls it is glued to
     const bool walls = nw > 0 && near_a_plane_wall(i);
     if (walls || nm > 0) {
       Vec3 f = vec3(fq), t = vec3(tq);
-      if (walls) add_plane_walls(i, f, t, worst, count);
-      if (nm > 0) add_mesh_contacts(i, f, t, worst, count);
+      if (walls) add_plane_walls(i, f, t, moment, worst, count);
+      if (nm > 0) add_mesh_contacts(i, f, t, moment, worst, count);
       fq = quad(f), tq = quad(t);
     }
   }
@@ -461,6 +474,7 @@ void System::plain_row_pass(const ForcePass& c, std::size_t me, double& worst, s
     add_pair_result<true>(pair_lines + 8 * std::size_t{tr_line_[q]}, ri, fq, tq);
   f_[i] = vec3(fq);
   t_[i] = vec3(tq);
+  roll_moment_[i] = moment;
 }
 
 // The general law's pass 1 over thread me's chunks of rows.
@@ -469,20 +483,22 @@ void System::general_row_pass(const ForcePass& c, std::size_t me, double& worst,
     for (std::size_t r = r0; r < r1; ++r) {
       const std::size_t i = force_rows_[r];
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-      add_general_pairs(c, i, f, t, worst, count);
+      double moment = 0.0;
+      add_general_pairs(c, i, f, t, moment, worst, count);
       if (group_of_[i] < 0) {  // a glued bed does not touch the walls it is glued to
-        if (c.nw > 0) add_plane_walls(i, f, t, worst, count);
-        if (c.nm > 0) add_mesh_contacts(i, f, t, worst, count);
+        if (c.nw > 0) add_plane_walls(i, f, t, moment, worst, count);
+        if (c.nm > 0) add_mesh_contacts(i, f, t, moment, worst, count);
       }
       f_[i] = f;
       t_[i] = t;
+      roll_moment_[i] = moment;
     }
   });
 }
 
 // Row i's pairs under the general law: i's side into f and t, the j side into the pair's slot.
 [[gnu::always_inline]] inline void System::add_general_pairs(const ForcePass& c, std::size_t i, Vec3& f, Vec3& t,
-                                                             double& worst, std::size_t& count) {
+                                                             double& moment, double& worst, std::size_t& count) {
   const std::array<Vec3, 27>& shifts = c.shifts;
   const double dt = c.dt;
   const Vec3 xi = x_[i], vi = v_[i], wi = w_[i];
@@ -524,7 +540,8 @@ void System::general_row_pass(const ForcePass& c, std::size_t me, double& worst,
       const Vec3 nxf = in.n.cross(out.force);
       f += out.force;
       t += out.roll_torque_i - in.lever_i * nxf;
-      pair_slot_[p] = PairSlot{-out.force, out.roll_torque_j - in.lever_j * nxf};
+      moment += out.roll_moment_i;
+      pair_slot_[p] = PairSlot{-out.force, out.roll_torque_j - in.lever_j * nxf, out.roll_moment_j};
       ++count;
     }
   }
@@ -536,15 +553,18 @@ void System::j_side_pass(const ForcePass& c, std::size_t me, double& probe) {
     for (std::size_t r = r0; r < r1; ++r) {
       const std::size_t i = force_rows_[r];
       Vec3 f = f_[i], t = t_[i];
+      double moment = roll_moment_[i];
       for (std::uint32_t q = tr_start_[i]; q < tr_start_[i + 1]; ++q) {
         const std::uint32_t p = tr_pair_[q];
         if (pair_active_[p]) {
           f += pair_slot_[p].force_j;
           t += pair_slot_[p].torque_j;
+          moment += pair_slot_[p].roll_moment_j;
         }
       }
       f_[i] = f;
       t_[i] = t;
+      roll_moment_[i] = moment;
     }
     if (c.closing_kick) probe = std::max(probe, flat_half_kicks<false>(c.kick, r0, r1, 0.0));
   });

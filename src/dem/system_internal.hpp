@@ -31,15 +31,17 @@ inline constexpr std::size_t parallel_threshold = 256;
 // The threads of the parallel loops: SystemOptions::threads, or OpenMP's default when 0.
 inline int thread_count(const SystemOptions& o) { return o.threads > 0 ? o.threads : omp_get_max_threads(); }
 // One particle's half-kick (System::half_kick's and the flat kicks'); v, w, f, t point at its 3
-// components.
+// components; roll_moment is its type A moments' sum, applied after the torques (contact_law.hpp).
+template <bool implicit_rolling = true>
 [[gnu::always_inline]] inline void flat_half_kick(double* v, double* w, const double* f, const double* t, double im,
-                                                  double ii, double h, const Vec3& g) {
+                                                  double ii, double roll_moment, double h, const Vec3& g) {
   const bool moves = im > 0.0;
   for (int c = 0; c < 3; ++c) {
     const double kicked = v[c] + h * (f[c] * im + g[c]);
     v[c] = moves ? kicked : v[c];
     w[c] += (h * ii) * t[c];
   }
+  if constexpr (implicit_rolling) rolling_friction_kick(w, roll_moment, ii, h);
 }
 
 }  // namespace demcal::dem::detail

@@ -43,7 +43,7 @@ void System::renumber_slots(const std::vector<std::uint32_t>& order) {
     v.swap(out);
   };
   const std::size_t nw = walls_.size(), nm = meshes_.size();
-  permute(x_, 1), permute(v_, 1), permute(w_, 1), permute(f_, 1), permute(t_, 1), permute(x_build_, 1);
+  permute(x_, 1), permute(v_, 1), permute(w_, 1), permute(f_, 1), permute(t_, 1), permute(roll_moment_, 1), permute(x_build_, 1);
   permute(external_f_, 1), permute(radius_, 1), permute(mass_, 1), permute(inv_mass_, 1);
   permute(inv_inertia_, 1), permute(material_, 1), permute(fixed_, 1), permute(group_of_, 1);
   permute(body_of_, 1), permute(body_offset_, 1), permute(mesh_hist_, 1), permute(id_of_, 1), permute(group_ref_, 1);
@@ -570,6 +570,7 @@ void System::choose_moving_and_force_rows() {
     } else {
       f_[i].setZero();
       t_[i].setZero();
+      roll_moment_[i] = 0.0;
     }
   }
   for (KinematicGroup& g : groups_) {

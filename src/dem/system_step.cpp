@@ -57,8 +57,24 @@ void System::kick_bodies(double half) {
     if (options_.air.enabled) f += options_.air.force(b.v, b.drag_diameter);
     f += b.external_force;
     b.v += half * (f / b.mass + options_.gravity);
-    if (!b.rotation_locked) b.L += half * body_torque(b);
+    if (b.rotation_locked) continue;
+    b.L += half * body_torque(b);
+    double moment = 0.0;
+    for (std::uint32_t k = b.first; k < b.first + b.count; ++k) moment += roll_moment_[k];
+    if (moment > 0.0) slow_body_spin(b, moment, half);
   }
+}
+
+// Type A on a clump (contact_law.hpp): the moments' sum M [N·m] takes h·M·ω̂ off the angular
+// momentum, and a spin it would reverse stops.
+void System::slow_body_spin(Body& b, double moment, double h) const {
+  const Vec3 w = body_omega(b, b.q);
+  const double wn = w.norm();
+  if (wn == 0.0) return;
+  const Vec3 slowed = b.L - (h * moment / wn) * w;
+  Body trial = b;
+  trial.L = slowed;
+  b.L = body_omega(trial, b.q).dot(w) > 0.0 ? slowed : Vec3::Zero();
 }
 
 // Inline (both kicks of step() call it per particle) and without the drag call when air is off.
@@ -68,7 +84,7 @@ void System::kick_bodies(double half) {
     if (options_.air.enabled) f += options_.air.force(v_[i], 2.0 * radius_[i]);
     if (any_external_force_) f += external_f_[i];
   }
-  flat_half_kick(v_[i].data(), w_[i].data(), f.data(), t_[i].data(), inv_mass_[i], inv_inertia_[i], half, g);
+  flat_half_kick(v_[i].data(), w_[i].data(), f.data(), t_[i].data(), inv_mass_[i], inv_inertia_[i], roll_moment_[i], half, g);
 }
 
 void System::place_group_member(const KinematicGroup& g, std::uint32_t i) const {

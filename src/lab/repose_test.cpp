@@ -121,6 +121,7 @@ void ReposeTestConfig::validate() const {
     throw InputError("repose.measurement.bin_width", fmt::format("value {} m must be >= 0", measurement.bin_width));
   core::require_in_range("repose.threads", static_cast<long long>(threads), 0LL, 1024LL);
   core::require_in_range("repose.skin_fraction", skin_fraction, 0.01, 2.0);
+  core::require_in_range("repose.time_step_fraction", time_step_fraction, 0.01, 0.5);
 }
 
 ReposeTestConfig paper_repose_config(const std::string& geometry_path) {
@@ -162,8 +163,9 @@ Responses ReposeTest::evaluate(const core::ParameterSet& params, const std::vect
   const dem::Material steel = material_from(params, "steel", false);
   dem::ParticleScaling scaling;
   scaling.factor = c.scaling_factor;  // γ kept: the paper calibrates the surface energy at the scaled size
-  const dem::PairParams pp = scaling.pair(pair_from(params, "powder", "powder", true));
-  const dem::PairParams ps = scaling.pair(pair_from(params, "powder", "steel", false));
+  const auto type_a = c.type_a_explicit ? dem::RollingModel::constant_torque_explicit : dem::RollingModel::constant_torque;
+  const dem::PairParams pp = scaling.pair(pair_from(params, "powder", "powder", true, type_a));
+  const dem::PairParams ps = scaling.pair(pair_from(params, "powder", "steel", false, type_a));
 
   dem::InteractionTable table({powder, steel});
   table.set_pair(powder_id, powder_id, pp);
@@ -183,7 +185,7 @@ Responses ReposeTest::evaluate(const core::ParameterSet& params, const std::vect
   const double r_min = r * (1 - c.radius_spread), r_max = r * (1 + c.radius_spread);
   // The system has no particles yet, so the step comes from the smallest particle the factory can make.
   const double t_rayleigh = dem::rayleigh_time(r_min, powder);
-  const double dt = lab_time_step_fraction * t_rayleigh;
+  const double dt = c.time_step_fraction * t_rayleigh;
   sys.set_time_step(dt);
   // As many parcels as the pour's mass in the smallest ones, for the whole time limit.
   const double smallest_parcel = powder.density * 4.0 / 3.0 * std::numbers::pi * r_min * r_min * r_min;
@@ -399,7 +401,7 @@ Responses ReposeTest::evaluate(const core::ParameterSet& params, const std::vect
       {"wall_time", wall_time},
       {"time_step", dt},
       {"rayleigh_time", t_rayleigh},
-      {"rayleigh_fraction", lab_time_step_fraction},
+      {"rayleigh_fraction", c.time_step_fraction},
       {"stop_reason", stop_reason},
       {"kinetic_energy_per_particle", last_ke},
       {"rotational_energy_per_particle", last_rotational},
@@ -497,6 +499,12 @@ void from_json(const json& j, ReposeTestConfig& c) {
     else if (key == "rest_kinetic_energy") r.rest_kinetic_energy = get_as<double>(v, f);
     else if (key == "check_interval") r.check_interval = get_as<double>(v, f);
     else if (key == "skin_fraction") r.skin_fraction = get_as<double>(v, f);
+    else if (key == "time_step_fraction") r.time_step_fraction = get_as<double>(v, f);
+    else if (key == "type_a") {
+      const auto form = get_as<std::string>(v, f);
+      if (form != "implicit" && form != "explicit") throw InputError(f, "'" + form + "': allowed values are implicit, explicit");
+      r.type_a_explicit = form == "explicit";
+    }
     else if (key == "rest_angle_window") r.rest_angle_window = get_as<double>(v, f);
     else if (key == "rest_angle_tolerance") r.rest_angle_tolerance = get_as<double>(v, f);
     else if (key == "simulate_funnel") r.simulate_funnel = get_as<bool>(v, f);
@@ -507,7 +515,7 @@ void from_json(const json& j, ReposeTestConfig& c) {
     else
       throw InputError(f, "unknown key; allowed keys: geometry, particle_diameter, scaling_factor, radius_spread, "
                           "quick, paper, release_height_diameters, release_speed, catch_floor_depth, "
-                          "rest_kinetic_energy, check_interval, skin_fraction, rest_angle_window, rest_angle_tolerance, simulate_funnel, measurement, png_path, progress, threads");
+                          "rest_kinetic_energy, check_interval, skin_fraction, time_step_fraction, type_a, rest_angle_window, rest_angle_tolerance, simulate_funnel, measurement, png_path, progress, threads");
   }
   r.validate();
   c = std::move(r);
@@ -529,6 +537,8 @@ void to_json(json& j, const ReposeTestConfig& c) {
            {"rest_kinetic_energy", c.rest_kinetic_energy},
            {"check_interval", c.check_interval},
            {"skin_fraction", c.skin_fraction},
+           {"time_step_fraction", c.time_step_fraction},
+           {"type_a", c.type_a_explicit ? "explicit" : "implicit"},
            {"rest_angle_window", c.rest_angle_window},
            {"rest_angle_tolerance", c.rest_angle_tolerance},
            {"simulate_funnel", c.simulate_funnel},

@@ -29,8 +29,14 @@
 //    and type C rolling limits use the same |F_ne + 2F_c|, so a cohesive contact at zero load
 //    still resists rolling.
 //  * Type A is EDEM's per-body torque τ_i = −μr·|F|·r_i·ω̂_i (r_i: centre to contact point,
-//    ω_i: the body's own angular velocity). It is capped at I_i·|ω_i|/Δt so that it stops the
-//    rotation instead of reversing it every step.
+//    ω_i: the body's own angular velocity). All of a body's type A contacts oppose the same ω̂_i, so
+//    the law returns only their moments M = μr·|F|·r_i and the kick applies the sum implicitly,
+//    like Coulomb friction on the spin: ω ← ω*·max(0, 1 − ½Δt·ΣM/(I·|ω*|)) with ω* the spin after
+//    the other torques (rolling_friction_kick). A body whose other torques stay below ΣM then
+//    stops turning. Taken at the start of the step instead (RollingModel::constant_torque_explicit,
+//    capped at I·|ω|/Δt per contact, kept to compare with codes that do so), ω̂ flips every step and
+//    the body turns by about ½Δt·T/I each step, a creep whose speed grows with Δt
+//    (experiments/test-precision).
 //  * Type C (Ai, Chen, Rotter & Ooi 2011): k_r = 2.25·S_n·μr²·R*², spring torque limited to
 //    μr·R*·|F|, dashpot C_r = 2ηr√(I_r·k_r) active only below the limit, relative rolling
 //    ω_r = (ω_i − ω_j) in the contact plane, I_r = [Σ 1/(I_k + m_k·r_k²)]⁻¹.
@@ -171,13 +177,26 @@ inline Vec3 mindlin_tangential(Vec3& spring, const Vec3& n, const Vec3& v_t, dou
   return f;
 }
 
-// Type A torque on one body [N·m].
-inline Vec3 rolling_constant_torque(const Vec3& w, double mu_r, double load, double lever,
-                                    double inv_inertia, double dt) {
+// Type A's moment on one body, μr·|F|·r [N·m], or 0 for a body that cannot turn.
+inline double rolling_constant_moment(double mu_r, double load, double lever, double inv_inertia) {
+  return inv_inertia == 0.0 ? 0.0 : mu_r * load * lever;
+}
+
+// Explicit type A torque on one body [N·m]: opposes the spin at the step's start, capped so that this
+// contact alone cannot reverse it within the step.
+inline Vec3 rolling_explicit_torque(const Vec3& w, double moment, double inv_inertia, double dt) {
   const double wn = w.norm();
   if (wn == 0.0 || inv_inertia == 0.0) return Vec3::Zero();
-  const double t = std::min(mu_r * load * lever, wn / (inv_inertia * dt));
-  return (-t / wn) * w;
+  return (-std::min(moment, wn / (inv_inertia * dt)) / wn) * w;
+}
+
+// Type A on a sphere's spin after a half-kick h [s] by the other torques: the moments' sum M [N·m]
+// slows w* [rad/s] by h·M/I, and a spin it would reverse stops (I = 1/inv_inertia).
+inline void rolling_friction_kick(double* w, double moment, double inv_inertia, double h) {
+  const double wn = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+  const double cut = h * inv_inertia * moment;
+  const double keep = cut <= 0.0 ? 1.0 : (wn > cut ? 1.0 - cut / wn : 0.0);
+  for (int c = 0; c < 3; ++c) w[c] *= keep;
 }
 
 // Type C torque on body i (body j receives the opposite) [N·m].
@@ -226,6 +245,7 @@ struct ContactOutput {
   Vec3 force = Vec3::Zero();         // on i; j receives −force
   Vec3 roll_torque_i = Vec3::Zero();
   Vec3 roll_torque_j = Vec3::Zero();
+  double roll_moment_i = 0.0, roll_moment_j = 0.0;  // type A: μr·|F|·r of each body, applied by the kick [N·m]
   double normal_force = 0.0;         // elastic + damping, along n [N]
 };
 
@@ -277,10 +297,16 @@ struct ContactOutput {
       out.roll_torque_j.setZero();
       break;
     case RollingModel::constant_torque:
-      out.roll_torque_i = rolling_constant_torque(in.w_i, p.rolling_friction, nr.friction_load,
-                                                  in.lever_i, in.inv_inertia_i, in.dt);
-      out.roll_torque_j = rolling_constant_torque(in.w_j, p.rolling_friction, nr.friction_load,
-                                                  in.lever_j, in.inv_inertia_j, in.dt);
+      out.roll_torque_i.setZero();
+      out.roll_torque_j.setZero();
+      out.roll_moment_i = rolling_constant_moment(p.rolling_friction, nr.friction_load, in.lever_i, in.inv_inertia_i);
+      out.roll_moment_j = rolling_constant_moment(p.rolling_friction, nr.friction_load, in.lever_j, in.inv_inertia_j);
+      break;
+    case RollingModel::constant_torque_explicit:
+      out.roll_torque_i = rolling_explicit_torque(
+          in.w_i, rolling_constant_moment(p.rolling_friction, nr.friction_load, in.lever_i, in.inv_inertia_i), in.inv_inertia_i, in.dt);
+      out.roll_torque_j = rolling_explicit_torque(
+          in.w_j, rolling_constant_moment(p.rolling_friction, nr.friction_load, in.lever_j, in.inv_inertia_j), in.inv_inertia_j, in.dt);
       break;
     case RollingModel::epsd: {
       // 1/(I + m r²) from inverses, so locked or fixed bodies contribute 0.

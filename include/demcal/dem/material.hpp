@@ -33,11 +33,12 @@ void validate(const Material& m, std::string_view field);
 enum class NormalModel { hertz, jkr };
 // constant_torque = EDEM's "type A" (−μr·|Fn|·R·ω̂); epsd = Ai et al. 2011 "type C"
 // elastic–plastic spring–dashpot.
-enum class RollingModel { none, constant_torque, epsd };
+// constant_torque_explicit: type A from the spin at the step's start (no static state; contact_law.hpp).
+enum class RollingModel { none, constant_torque, epsd, constant_torque_explicit };
 
 // Registry of config keywords: one table maps each slot keyword to its enum value.
 NormalModel normal_model_from_keyword(std::string_view keyword);      // "hertz" | "jkr"
-RollingModel rolling_model_from_keyword(std::string_view keyword);    // "none" | "type_a" | "type_c"
+RollingModel rolling_model_from_keyword(std::string_view keyword);    // "none" | "type_a" | "type_c" | "type_a_explicit"
 std::string_view keyword(NormalModel m);
 std::string_view keyword(RollingModel m);
 

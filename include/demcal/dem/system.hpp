@@ -285,6 +285,7 @@ private:
   // Types of the state below, and the scratch of single calls (defined in the source that uses it).
   struct PairSlot {  // what pair p does to its second particle j
     Vec3 force_j, torque_j;
+    double roll_moment_j;
   };
   struct Body {
     Vec3 x, v, L;                  // centre of mass, velocity, world angular momentum
@@ -379,7 +380,8 @@ private:
   void plain_row_pass(const ForcePass& c, std::size_t me, double& worst, std::size_t& count, double& probe);
   void sum_plain_row(const ForcePass& c, std::size_t r, double& worst, std::size_t& count);
   void general_row_pass(const ForcePass& c, std::size_t me, double& worst, std::size_t& count);
-  void add_general_pairs(const ForcePass& c, std::size_t i, Vec3& f, Vec3& t, double& worst, std::size_t& count);
+  void add_general_pairs(const ForcePass& c, std::size_t i, Vec3& f, Vec3& t, double& moment, double& worst,
+                         std::size_t& count);
   void j_side_pass(const ForcePass& c, std::size_t me, double& probe);
   // The flat kicks' view of the arrays; made anew for each kick, since a rebuild may renumber, and
   // so reallocate, them.
@@ -394,12 +396,13 @@ private:
   // wall's in turn), with their histories, slots and activity. Not inlined: inlined into the plain
   // kernel's row loop, its general-law body left that loop short of registers (the row's sums went
   // through the stack); the loop calls it only for rows near_a_plane_wall.
-  [[gnu::noinline]] void add_plane_walls(std::size_t i, Vec3& f, Vec3& t, double& worst, std::size_t& count);
+  [[gnu::noinline]] void add_plane_walls(std::size_t i, Vec3& f, Vec3& t, double& moment, double& worst, std::size_t& count);
   // Whether add_plane_walls would change anything for particle i: a wall within its reach, or a
   // contact of the step before to end (an inactive wall's slot is zero and its history reset).
   bool near_a_plane_wall(std::size_t i) const;
   // The same for the meshes (each mesh's in turn; a contact per face, edge or vertex touched).
-  [[gnu::noinline]] void add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& worst, std::size_t& count);
+  [[gnu::noinline]] void add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& moment, double& worst,
+                                         std::size_t& count);
 
   // The time step (system_step.cpp): velocity Verlet, clumps, kinematic groups, moving walls.
   // Moves the plane walls and meshes that move (translation, rotation about a pivot) by one step dt [s].
@@ -409,6 +412,7 @@ private:
   Vec3 body_torque(const Body& b) const;  // about the centre of mass, from the members' f_ and t_
   void place_members(const Body& b, const Vec3& omega);
   void kick_bodies(double half);
+  void slow_body_spin(Body& b, double moment, double h) const;
   // step's stages: the clumps' drift, and the free particles' kicks (orphaned omp for loops).
   void drift_bodies(double dt, double half);
   void kick_and_drift_particles(std::size_t n_moving, double dt, double half, const Vec3& g, double& max_disp2);
@@ -449,6 +453,7 @@ private:
   std::vector<Vec3> group_ref_;  // a group member's offset r_k in its group's frame; zero otherwise
   bool any_external_force_ = false;  // external_f_ is all zero until set_external_force: the kicks skip it
   std::vector<double> radius_, mass_, inv_mass_, inv_inertia_;
+  std::vector<double> roll_moment_;  // Σ of the particle's type A moments μr·|F|·r at the last force evaluation [N·m]
   std::vector<std::uint32_t> material_;
   std::vector<char> fixed_;
   mutable std::vector<KinematicGroup> groups_;
@@ -544,6 +549,7 @@ private:
   // No pair uses JKR, e(v) or rolling: the force loop's plain Hertz–Mindlin kernel applies (the
   // table is fixed at construction, so this is decided once).
   bool plain_pairs_ = true;
+  bool implicit_rolling_ = false;  // some pair has implicit type A: the kicks apply roll_moment_
   std::size_t contact_count_ = 0;
   std::size_t rebuilds_ = 0;
   std::size_t reorders_ = 0;

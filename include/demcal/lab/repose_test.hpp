@@ -73,6 +73,12 @@ struct ReposeTestConfig {
   // Verlet skin as a fraction of the largest simulated radius (dem::SystemOptions::skin_fraction): a
   // pour's free fall and a heap's jiggle trip a thin skin every few steps; results do not depend on it.
   double skin_fraction = 0.4;
+  // Time step as a fraction of the smallest parcel's Rayleigh time (the lab tests' default unless set).
+  double time_step_fraction = lab_time_step_fraction;
+  // Type A rolling of both powder pairs from the spin at the step's start (dem::RollingModel::
+  // constant_torque_explicit), as codes without a static rolling state do: the heap then creeps at a
+  // speed that grows with the time step. Off: the kick applies it implicitly and the heap can stand.
+  bool type_a_explicit = false;
 
   const ReposePourSettings& pour(const std::string& profile) const { return profile == "paper" ? paper : quick; }
   double simulated_radius() const { return 0.5 * scaling_factor * particle_diameter; }  // h·d/2 [m]
@@ -111,7 +117,7 @@ private:
 // Keys (SI units): geometry (a path to a repose-geometry file, or the file's object inline),
 // particle_diameter, scaling_factor, radius_spread, quick and paper ({powder_mass, mass_rate,
 // time_limit}, each key optional), release_height_diameters, release_speed, catch_floor_depth,
-// rest_kinetic_energy, check_interval, skin_fraction, rest_angle_window, rest_angle_tolerance, simulate_funnel, measurement ({sectors, fit_low, fit_high, surface_profile
+// rest_kinetic_energy, check_interval, skin_fraction, time_step_fraction, type_a ("implicit" | "explicit"), rest_angle_window, rest_angle_tolerance, simulate_funnel, measurement ({sectors, fit_low, fit_high, surface_profile
 // "exposed_top" | "highest_per_radial_bin" | "outermost_per_height_band", bin_width, fit_axis}), png_path, progress, threads.
 // Missing keys keep their defaults except geometry, which is required; unknown keys and wrong types
 // are InputErrors naming the field ("repose.quick.powder_mass").
