@@ -1,7 +1,6 @@
 // demcal lab <test>: one virtual lab test on a parameter set; demcal sweep <test>: a single-factor sweep of it
 // (the paper's Table 4 workflow: run, fit y = f(x), invert to the measured value).
 #include <algorithm>
-#include <omp.h>
 #include <Eigen/Dense>
 #include <cmath>
 #include <fmt/format.h>
@@ -12,10 +11,8 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "demcal/core/input_file.hpp"
-#include "demcal/calib/paper_calibration.hpp"
+#include "output.hpp"
 #include "demcal/calib/replicates.hpp"
-#include "demcal/core/csv.hpp"
 #include "demcal/core/error.hpp"
 #include "demcal/core/parameter_set.hpp"
 #include "demcal/io/airflow_figures.hpp"
@@ -30,90 +27,10 @@ namespace demcal::cli {
 
 namespace {
 
-// NAME=VALUE overrides, so a sweep can be run from the shell without editing the parameter file.
-void apply_override(core::ParameterSet& s, const std::string& spec) {
-  const auto eq = spec.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw core::InputError("--set", fmt::format("'{}' must be NAME=VALUE, e.g. seed-powder.restitution=0.25", spec));
-  const std::string name = spec.substr(0, eq);
-  double value = 0;
-  if (!core::parse_number(spec.substr(eq + 1), value))
-    throw core::InputError("--set " + name, fmt::format("'{}' is not a number", spec.substr(eq + 1)));
-  for (auto& p : s.parameters)
-    if (p.name == name) {
-      p.value = value;
-      p.source = "fixed";
-      p.stage = "command line --set";
-      return;
-    }
-  throw core::InputError("--set " + name, "is not a parameter of the set; --set only changes existing parameters");
-}
-
-// Responses are SI; people read lengths in mm and angles in degrees.
-struct DisplayUnit {
-  std::string name;
-  double per_si;
-};
-DisplayUnit display_unit(const std::string& si_unit) {
-  if (si_unit == "rad") return {"deg", 1.0 / lab::degree};
-  if (si_unit == "m") return {"mm", 1e3};
-  return {si_unit, 1.0};
-}
-
-// The paper-data set is the one `demcal export --paper-data` writes (its inversion at its default seed), not
-// one per run seed: its values move in the ninth digit with the sampling seed, and a chaotic heap turns
-// that into another angle, so --seed would change the parameters as well as the pour.
-core::ParameterSet load_parameters(const std::string& file, bool paper, const std::string& data) {
-  if (file.empty() && !paper) throw core::InputError("--params", "give --params FILE or --paper-data");
-  calib::PaperCalibrationOptions o;
-  o.data_dir = data;
-  return paper ? calib::calibrate_from_paper_data(o) : core::read_parameter_set(file);
-}
-
-// The repose test needs its apparatus; the bundled FT-104B geometry unless the config names one.
-nlohmann::json with_default_geometry(const std::string& test, nlohmann::json config) {
-  if (test == "repose" && config.is_object() && !config.contains("geometry"))
-    config["geometry"] = std::string(DEMCAL_SOURCE_DIR) + "/data/geometry/ft104b_repose.json";
-  if (test == "mixing" && config.is_object() && !config.contains("geometry"))
-    config["geometry"] = std::string(DEMCAL_SOURCE_DIR) + "/data/geometry/coating_pot.json";
-  return config;
-}
-
-nlohmann::json load_config(const std::string& path) {
-  if (path.empty()) return nlohmann::json::object();
-  std::ifstream in = core::open_input_file(path, "--config");
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw core::InputError("--config", std::string("not valid JSON: ") + e.what());
-  }
-}
-
-std::vector<double> parse_list(const std::string& text, const std::string& field) {
-  std::vector<double> out;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const auto comma = text.find(',', start);
-    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    double v = 0;
-    if (!core::parse_number(item, v)) throw core::InputError(field, fmt::format("'{}' is not a number", item));
-    out.push_back(v);
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
-}
-
 std::string format_value(const lab::Response& r) {
   const DisplayUnit u = display_unit(r.unit);
   if (u.name == r.unit) return fmt::format("{:.6g} {}", r.value, r.unit);
   return fmt::format("{:.6g} {} = {:.4g} {}", r.value, r.unit, r.value * u.per_si, u.name);
-}
-
-// A small test's run gains little from a second thread, so by default each core runs a replicate of its own.
-int jobs_or_cores(int jobs) {
-  if (jobs != 0) return jobs;
-  return std::max(1, omp_get_max_threads());
 }
 
 // The replicates as a person reads them: display units, the summary, then every value with its seed.
