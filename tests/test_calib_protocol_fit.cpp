@@ -2,6 +2,8 @@
 
 #include <atomic>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <fmt/format.h>
 #include <functional>
 #include <memory>
@@ -13,6 +15,7 @@
 #include "demcal/lab/identity_test.hpp"
 #include "demcal/lab/registry.hpp"
 #include "demcal/stats/distributions.hpp"
+#include "support.hpp"
 
 using namespace demcal;
 
@@ -257,4 +260,25 @@ TEST_CASE("protocol fit: demcal's own rebound sweep made at drop_height 0.12 m g
   reference.sd.clear();
   CHECK(error_field([&] { calib::fit_protocol(grid, reference); }) == "--reference-sd");
 
+  // The command line on a smaller grid: the same answer in its Markdown, a figure, and a bad --points named.
+  const auto dir = test_support::fresh_dir("protocol_fit");
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream(dir / "sphere.json") << R"({"body": "sphere"})";
+  }
+  const std::string args = fmt::format(
+      "protocol-fit rebound --paper-data --config {} --parameter seed-powder.restitution --values 0.1,0.35 "
+      "--reference {:.6g},{:.6g} --reference-sd 0.1 --protocol drop_height --range 0.06,0.25 --replicates 2 --jobs 2",
+      (dir / "sphere.json").string(), reference.y[0] * 1e3, reference.y[2] * 1e3);
+  const auto md = test_support::run_cli(args + fmt::format(" --points 3 --plots {}", dir.string()));
+  MESSAGE(md.output);
+  CHECK(md.code == 0);
+  CHECK(md.output.find("## Fit") != std::string::npos);
+  CHECK(md.output.find("reproduces the curve within its noise") != std::string::npos);
+  CHECK(md.output.find("demcal: grid point 3/3 (drop_height = 0.25) done") != std::string::npos);
+  CHECK(std::filesystem::exists(dir / "protocol-fit.png"));
+  const auto bad = test_support::run_cli(args + " --points 2");
+  CHECK(bad.code == 2);
+  CHECK(bad.output.find("--points") != std::string::npos);
+  std::filesystem::remove_all(dir);
 }

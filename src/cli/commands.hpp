@@ -12,6 +12,7 @@ void add_simulate_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_lab_command(CLI::App& app);
 void add_sweep_command(CLI::App& app);
+void add_protocol_fit_command(CLI::App& app);
 void add_calibrate_command(CLI::App& app);
 void add_loop_command(CLI::App& app);  // loop and synth
 

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   demcal::cli::add_bench_command(app);
   demcal::cli::add_lab_command(app);
   demcal::cli::add_sweep_command(app);
+  demcal::cli::add_protocol_fit_command(app);
   demcal::cli::add_calibrate_command(app);
   demcal::cli::add_loop_command(app);
   // DEMCAL_PARSE_ONLY=1: parse and check the command line, run nothing (the docs' commands are checked
