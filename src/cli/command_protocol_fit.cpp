@@ -108,14 +108,17 @@ std::string protocol_figure(const calib::ProtocolGrid& grid, const calib::Protoc
                             const std::string& dir) {
   const auto& s = grid.sweep;
   io::LinePlot p;
-  p.title = fmt::format("{}: {} at the fitted {} = {:.4g}", s.base.test, s.response, s.protocol, fit.best);
+  p.title = fmt::format("{}: {} at the fitted {} = {:.4g} (range {:g} .. {:g})", s.base.test, s.response, s.protocol, fit.best,
+                        s.low, s.high);
   p.xlabel = s.parameter;
   p.ylabel = fmt::format("{} ({})", s.response, u.name);
-  io::Series reference{fit.reference_exact ? "reference" : "reference (bars: 95 % from its sd)", s.values, {}, io::Series::Style::points, "lc rgb 'black'", {}, {}};
-  io::Series best{fmt::format("demcal at {} = {:.4g}", s.protocol, fit.best), s.values, {}, io::Series::Style::lines,
-                  "lc rgb '#1f77b4'", {}, {}};
-  io::Series band_low{"demcal's 95 % band", s.values, {}, io::Series::Style::lines, "lc rgb '#1f77b4' dt 2", {}, {}};
-  io::Series band_high{"", s.values, {}, io::Series::Style::lines, "lc rgb '#1f77b4' dt 2", {}, {}};
+  // Short key entries: the plot title names the setting and its values, and a long key would cover the x label.
+  const std::string blue = "lc rgb '#1f77b4'", grey = "lc rgb '#999999' dt 3";
+  io::Series reference{fit.reference_exact ? "reference" : "reference ± 1.96 sd", s.values, {}, io::Series::Style::points,
+                       "lc rgb 'black'", {}, {}};
+  io::Series best{"demcal at the fitted value", s.values, {}, io::Series::Style::lines, blue, {}, {}};
+  io::Series band_low{"its 95 % band", s.values, {}, io::Series::Style::lines, blue + " dt 2", {}, {}};
+  io::Series band_high{"", s.values, {}, io::Series::Style::lines, blue + " dt 2", {}, {}};
   for (const auto& c : fit.curve) {
     reference.y.push_back(c.reference * u.per_si);
     if (!fit.reference_exact) {
@@ -127,9 +130,8 @@ std::string protocol_figure(const calib::ProtocolGrid& grid, const calib::Protoc
     band_high.y.push_back((c.model + stats::z_975 * c.model_sd) * u.per_si);
   }
   p.series = {best, band_low, band_high};
-  for (const auto& [end, look] : {std::pair{s.low, "lc rgb '#999999' dt 3"}, std::pair{s.high, "lc rgb '#999999' dt 4"}}) {
-    io::Series at_end{fmt::format("demcal at {} = {:g} (range end)", s.protocol, end), s.values, {}, io::Series::Style::lines,
-                      look, {}, {}};
+  for (double end : {s.low, s.high}) {
+    io::Series at_end{end == s.low ? "demcal at the range's ends" : "", s.values, {}, io::Series::Style::lines, grey, {}, {}};
     for (const auto& c : fit.curve_at(end)) at_end.y.push_back(c.model * u.per_si);
     p.series.push_back(at_end);
   }
