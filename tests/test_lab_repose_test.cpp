@@ -267,6 +267,7 @@ TEST_CASE("repose test: the same seed gives the same heap, another seed another"
   const Responses other = run_tiny(0.35, 0.0, 2);
   CHECK(other.value("repose_angle") != reference_run().value("repose_angle"));
   CHECK(other.diagnostics["factory_seed"].get<std::uint64_t>() == ReposeTest::factory_seed(2));
+  CHECK(other.diagnostics["powder_powder_rolling_model"] == "type_a");  // the run records its rolling model
 }
 
 TEST_CASE("repose test: bad configs are InputErrors naming the field") {

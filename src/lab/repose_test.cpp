@@ -396,6 +396,7 @@ Responses ReposeTest::evaluate(const core::ParameterSet& params, const std::vect
       {"powder_mass_inserted", factory.inserted_mass()},
       {"powder_shear_modulus", powder.shear_modulus},
       {"powder_powder_normal_model", std::string(dem::keyword(pp.normal))},
+      {"powder_powder_rolling_model", std::string(dem::keyword(pp.rolling))},
       {"simulated_time", sys.time()},
       {"steps", steps},
       {"wall_time", wall_time},
