@@ -143,6 +143,43 @@ TEST_CASE("protocol fit: a reference no H can make (falling with e) is not repro
   CHECK(verdict.find(" mm at seed-powder.restitution = ") != std::string::npos);
 }
 
+TEST_CASE("protocol fit: a response with a step in the setting, which the quadratic cannot follow, is undecided") {
+  // A deterministic test whose response jumps between the first two grid points (as the incline's sliding angle
+  // does in its onset threshold): the quadratic's misfit (several mm) dwarfs the reference's 0.5 mm, and
+  // would otherwise be counted as the model's noise and let a reference on neither branch pass.
+  calib::ProtocolGrid grid;
+  grid.sweep = drop_sweep({0.1, 0.2, 0.3});
+  grid.protocol_values = {0.06, 0.098, 0.136, 0.174, 0.212, 0.25};
+  grid.seeds = {1, 2};
+  for (double p : grid.protocol_values) {
+    std::vector<std::vector<double>> at_p;
+    for (double e : grid.sweep.values) {
+      const double y = p < 0.07 ? 1e-3 : 0.01 + 0.02 * e;  // m
+      at_p.push_back({y, y});
+    }
+    grid.runs.push_back(at_p);
+  }
+  // The reference is the smoothed model at 0.15 m itself, on neither branch: χ² is zero there.
+  calib::ProtocolReference between{{0.007, 0.009, 0.011}, {0.5e-3}};
+  const calib::ProtocolFit first = calib::fit_protocol(grid, between);
+  for (std::size_t i = 0; i < between.y.size(); ++i) between.y[i] = first.curve_at(0.15)[i].model;
+  CHECK(std::abs(between.y[0] - 0.012) > 0.5e-3);  // off the branch by more than the reference's sd
+  const calib::ProtocolFit fit = calib::fit_protocol(grid, between);
+  const std::string verdict = calib::protocol_verdict(grid, fit, 1e3, "mm");
+  MESSAGE(verdict);
+  CHECK(fit.p_value >= 0.05);  // χ² alone would pass it
+  CHECK_FALSE(fit.reproduces);
+  CHECK(fit.inadequate_smoothing == 0);
+  CHECK(verdict.find("Undecided") == 0);
+  CHECK(verdict.find("seed-powder.restitution = 0.1 it misses the grid by up to") != std::string::npos);
+  // The same grid without the step is smooth: the reference on its branch is then reproduced.
+  for (auto& at_p : grid.runs)
+    for (std::size_t i = 0; i < at_p.size(); ++i) at_p[i] = {0.01 + 0.02 * grid.sweep.values[i], 0.01 + 0.02 * grid.sweep.values[i]};
+  const calib::ProtocolFit smooth = calib::fit_protocol(grid, {{0.012, 0.014, 0.016}, {0.5e-3}});
+  CHECK(smooth.reproduces);
+  CHECK(smooth.inadequate_smoothing == 3);
+}
+
 TEST_CASE("protocol fit: over 200 references at H = 0.12 m the 95 % interval covers it and chi2 rejects about 5 %") {
   const calib::ProtocolGrid grid = calib::run_protocol_grid(drop_sweep(), drop_options(0.3e-3));
   int covered = 0, rejected = 0;

@@ -297,7 +297,13 @@ ProtocolFit fit_protocol(const ProtocolGrid& grid, const ProtocolReference& refe
   locate_best_and_interval(fit, sweep.low, sweep.high, options.scan_points);
   fit.df = static_cast<int>(m) - 1;
   fit.p_value = stats::chi2_upper_tail(fit.chi2_min, fit.df);
-  fit.reproduces = fit.p_value >= fit.alpha;
+  fit.inadequate_smoothing = m;
+  for (std::size_t i = 0; i < m && fit.inadequate_smoothing == m; ++i) {
+    const ProtocolSmoothing& sm = fit.smoothing[i];
+    const double noise_variance = sm.pooled_sd * sm.pooled_sd / fit.replicates + fit.reference_sd[i] * fit.reference_sd[i];
+    if (sm.misfit_sd * sm.misfit_sd > noise_variance) fit.inadequate_smoothing = i;
+  }
+  fit.reproduces = fit.p_value >= fit.alpha && fit.inadequate_smoothing == m;
   fit.curve = fit.curve_at(fit.best);
   for (std::size_t i = 1; i < m; ++i)
     if (std::abs(fit.curve[i].miss()) > std::abs(fit.curve[fit.largest_miss].miss())) fit.largest_miss = i;
@@ -343,7 +349,18 @@ std::string protocol_verdict(const ProtocolGrid& grid, const ProtocolFit& fit, d
     out = fmt::format("{} = {:.4g} ({:g} % interval {:.4g} … {:.4g}) reproduces the curve within its noise: χ² = {:.3g} on {} df, "
                       "p = {:.3g}; {}.",
                       s.protocol, fit.best, fit.level * 100, fit.low, fit.high, fit.chi2_min, fit.df, fit.p_value, miss);
-  else
+  else if (fit.p_value >= fit.alpha) {
+    const std::size_t i = fit.inadequate_smoothing;
+    const ProtocolSmoothing& sm = fit.smoothing[i];
+    out = fmt::format("Undecided: χ² = {:.3g} on {} df (p = {:.3g}) at {} = {:.4g} is small only because the degree-{} polynomial "
+                      "in {} does not follow demcal's response: at {} = {:g} it misses the grid by up to {:.3g} {} (misfit sd "
+                      "{:.3g} {}, against a noise sd of {:.3g} {}), and that misfit fills the model's sd. Narrow --range, or raise "
+                      "--points or --degree; {}.",
+                      fit.chi2_min, fit.df, fit.p_value, s.protocol, fit.best, fit.degree, s.protocol, s.parameter, fit.x[i],
+                      sm.largest_residual * per_si, unit, sm.misfit_sd * per_si, unit,
+                      std::sqrt(sm.pooled_sd * sm.pooled_sd / fit.replicates + fit.reference_sd[i] * fit.reference_sd[i]) * per_si,
+                      unit, miss);
+  } else
     out = fmt::format("No value of {} in [{:g}, {:g}] reproduces the curve: residual χ² {:.3g} on {} df (p = {:.3g}) at the best "
                       "value {:.4g}; {}.",
                       s.protocol, s.low, s.high, fit.chi2_min, fit.df, fit.p_value, fit.best, miss);
@@ -376,6 +393,7 @@ nlohmann::json to_json(const ProtocolGrid& grid, const ProtocolFit& fit) {
           {"best", {{"value", fit.best}, {"interval", {fit.low, fit.high}}, {"open_low", fit.open_low},
                     {"open_high", fit.open_high}, {"disjoint", fit.disjoint}, {"level", fit.level}}},
           {"chi2", fit.chi2_min}, {"df", fit.df}, {"p_value", fit.p_value}, {"alpha", fit.alpha}, {"reproduces", fit.reproduces},
+          {"smoothing_adequate", fit.inadequate_smoothing == fit.x.size()},
           {"reference_exact", fit.reference_exact}, {"curve", curve}};
 }
 

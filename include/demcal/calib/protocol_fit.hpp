@@ -114,7 +114,10 @@ struct ProtocolFit {
   bool disjoint = false;                        // some p inside the hull is outside the set
   int df = 0;
   double p_value = 0;
-  bool reproduces = false;                      // p_value ≥ alpha
+  bool reproduces = false;                      // p_value ≥ alpha and the smoothing is adequate
+  // Where the polynomial's misfit outweighs the noise at some x_i, a small χ² says only that the model's sd is
+  // mostly misfit: no value can then be said to reproduce the curve. The first such x_i, or m if none.
+  std::size_t inadequate_smoothing = 0;
   bool reference_exact = false;                 // no reference sd was given
   std::vector<ProtocolCurvePoint> curve;        // at best
   std::size_t largest_miss = 0;                 // index of the x with the largest |miss|
