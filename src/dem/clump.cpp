@@ -118,4 +118,10 @@ ClumpTemplate red_clover_seed_template() {
   return ClumpTemplate::from_spheres(s, 1279.0, 400);
 }
 
+Eigen::Quaterniond random_orientation(std::mt19937_64& rng) {
+  std::normal_distribution<double> g;
+  Eigen::Quaterniond q(g(rng), g(rng), g(rng), g(rng));
+  return q.normalized();
+}
+
 }  // namespace demcal::dem

@@ -70,12 +70,6 @@ std::vector<Vec3> fill_layers(const CoatingPot& pot, double a, double z0, double
   return points;
 }
 
-Eigen::Quaterniond random_orientation(std::mt19937_64& rng) {
-  std::normal_distribution<double> g;
-  Eigen::Quaterniond q(g(rng), g(rng), g(rng), g(rng));
-  return q.normalized();
-}
-
 struct Sample {
   double time, cv, lacey;
 };
@@ -129,7 +123,7 @@ Responses MixingTest::evaluate(const core::ParameterSet& params, const std::vect
     for (const Vec3& p : seed_points) {
       dem::ClumpSpec spec;
       spec.position = p;
-      spec.orientation = random_orientation(rng);
+      spec.orientation = dem::random_orientation(rng);
       spec.material = seed_m;
       s.add_clump(seed, spec);
       seeds_top = std::max(seeds_top, p.z() + seed_reach);

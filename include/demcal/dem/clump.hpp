@@ -3,6 +3,8 @@
 // once), and principal axes; plus the red clover seed template of the paper (Figure 2b).
 #pragma once
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <random>
 #include <vector>
 
 namespace demcal::dem {
@@ -45,5 +47,8 @@ inline constexpr double red_clover_seed_length = 2.0e-3, red_clover_seed_width =
 // Red clover seed: 2.0 × 1.5 × 1.1 mm (x × y × z), density 1279 kg/m³ (paper Table 1), an
 // ellipsoid-like cluster of 13 overlapping spheres whose outer spheres round the edges.
 ClumpTemplate red_clover_seed_template();
+
+// An orientation drawn uniformly over all rotations (a normalised Gaussian quaternion).
+Eigen::Quaterniond random_orientation(std::mt19937_64& rng);
 
 }  // namespace demcal::dem
