@@ -119,6 +119,7 @@ void CfdCoupling::step() {
     u.voidage = eps;
     const DragLaw& law = options_.drag_by_material.empty() ? options_.drag : options_.drag_by_material[u.material];
     u.coefficient = law.coefficient((gas_velocity - u.velocity).norm(), u.diameter, eps, u.coarse_grain);
+    if (options_.model_b_drag) u.coefficient /= eps;
     if (!(std::isfinite(u.coefficient) && u.coefficient >= 0.0))
       throw InputError("coupling.drag", fmt::format("the drag law gave K = {} kg/s for {} {}", u.coefficient, u.body ? "clump" : "particle", u.index));
     if (u.coefficient * dt > u.mass)

@@ -37,6 +37,11 @@ struct CfdCouplingOptions {
   // Coarse-grain factor h per material (a parcel of diameter d stands for h³ particles of d/h);
   // empty: System::scaling().factor for every particle.
   std::vector<double> coarse_grain_by_material;
+  // Divide every K_p by the local voidage ε_g. The gas here feels −∇p (model B), so the particles
+  // must take the bed's whole pressure drop by drag; the correlations (Gidaspow's Ergun and Wen–Yu)
+  // give the model-A coefficient, whose gas feels −ε_g∇p, and β_B = β_A/ε_g (Zhou et al., JFM 661,
+  // 2010). Off, a fixed bed's pressure drop is ε_g times Ergun's (lab/fluidization_test.hpp).
+  bool model_b_drag = false;
 };
 
 class CfdCoupling {
