@@ -132,7 +132,7 @@ TEST_CASE("glued powder bed: rebound, sliding and rolling keep their trends on t
 }
 
 TEST_CASE("seed tests: registry, factors and bad configs name the field") {
-  CHECK(virtual_test_names() == std::vector<std::string>{"rebound", "incline", "rolling", "repose", "suspension", "mixing"});
+  CHECK(virtual_test_names() == std::vector<std::string>{"rebound", "incline", "rolling", "repose", "suspension", "mixing", "fluidization"});
   for (const std::string name : {"repose", "mixing"}) {
     try {
       make_virtual_test(name);

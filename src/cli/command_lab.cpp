@@ -168,7 +168,7 @@ void add_lab_command(CLI::App& app) {
     std::cout << fmt::format("{} ({} profile, seed {})\n", a->test, a->options.profile, a->options.seed);
     for (const auto& v : r.values) std::cout << fmt::format("  {} = {}\n", v.name, format_value(v));
     for (const auto& [k, v] : r.diagnostics.items()) {
-      if (k == "runs" || k == "speeds") continue;
+      if (k == "runs" || k == "speeds" || k == "curve") continue;
       // A time series (the repose test's settle_angles_deg) is summarised here; --json has every value.
       if (v.is_array() && v.size() > 8)
         std::cout << fmt::format("  {}: {} values, {} .. {} (--json for all)\n", k, v.size(), v.front().dump(), v.back().dump());
@@ -182,6 +182,8 @@ void add_lab_command(CLI::App& app) {
           if (!v.is_array()) scalars[k] = v;
         std::cout << "    speed: " << scalars.dump() << "\n";
       }
+    if (r.diagnostics.contains("curve"))  // the fluidization test: ΔP(U), one step a line
+      for (const auto& point : r.diagnostics["curve"]) std::cout << "    point: " << point.dump() << "\n";
     if (r.diagnostics.contains("runs"))
       for (const auto& run : r.diagnostics["runs"]) std::cout << "    run: " << run.dump() << "\n";
     for (const auto& f : figures) std::cout << "figure: " << f.path << "\n";

@@ -5,11 +5,12 @@
 #include "demcal/lab/seed_tests.hpp"
 #include "demcal/lab/suspension_test.hpp"
 #include "demcal/lab/mixing_test.hpp"
+#include "demcal/lab/fluidization_test.hpp"
 
 namespace demcal::lab {
 
 const std::vector<std::string>& virtual_test_names() {
-  static const std::vector<std::string> names{"rebound", "incline", "rolling", "repose", "suspension", "mixing"};
+  static const std::vector<std::string> names{"rebound", "incline", "rolling", "repose", "suspension", "mixing", "fluidization"};
   return names;
 }
 
@@ -18,6 +19,7 @@ std::unique_ptr<VirtualTest> make_virtual_test(const std::string& name, const nl
   if (name == "incline") return std::make_unique<InclineTest>(config.get<InclineConfig>());
   if (name == "rolling") return std::make_unique<RollingTest>(config.get<RollingConfig>());
   if (name == "suspension") return std::make_unique<SuspensionTest>(config.get<SuspensionConfig>());
+  if (name == "fluidization") return std::make_unique<FluidizationTest>(config.get<FluidizationConfig>());
   if (name == "mixing") {
     if (!config.contains("geometry"))
       throw core::InputError("mixing.geometry", "is required: a coating-pot file (data/geometry/coating_pot.json) or its object");

@@ -1,0 +1,67 @@
+// Minimum fluidization velocity of a dense bed of red clover seeds (issue 27): the seed clumps poured
+// into a square column, periodic at its sides (no side walls, so the empty column has no pressure
+// drop), on a distributor (a steel plane wall the gas passes through), two-way CFD-DEM
+// (dem/cfd_coupling.hpp); the superficial gas velocity U stepped down from a fluidized state to zero
+// (defluidization), each step held until the bed's pressure drop settles, then averaged:
+//   ΔP(U) = p̄(z₁) − p̄(z₂)  [Pa], p̄ the gas solver's mean pressure over a cell layer, z₁ the centre of
+//   the lowest layer of the plenum under the distributor and z₂ that of the top layer (above the bed);
+//   W/A = N·m_seed·g / L²  [Pa], the bed's weight over the cross-section (the gas carries no buoyancy);
+//   ε_bed = 1 − N·V_seed/(L²·2·z̄)  [-], z̄ the mean height of the seeds' centres above the distributor.
+// U_mf is read off the curve (lab/fluidization_curve.hpp) and set beside Wen–Yu's (d = the clump's
+// volume-equivalent diameter) and Ergun's at ε_bed of the fixed bed's highest step with the seed's
+// sphericity ψ.
+// The steps are fractions of Wen–Yu's U_mf, so a change of density or gas moves them with it.
+#pragma once
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "demcal/dem/drag.hpp"
+#include "demcal/lab/virtual_test.hpp"
+
+namespace demcal::lab {
+
+struct FluidizationConfig {
+  double column_width = 6.6e-3;  // side L of the periodic square column [m]: three 2.2 mm cells
+  int seeds_quick = 200, seeds_paper = 1000;
+  // U / U_mf(Wen–Yu) of the steps, strictly decreasing; the first must fluidize the bed. demcal's bed
+  // fluidizes at 2–5 × Wen–Yu (docs/lab-tests.md); 6 × is 2.9 m/s for the seed, half its terminal speed.
+  std::vector<double> velocity_fractions{6.0, 5.0, 4.0, 3.3, 2.7, 2.2, 1.8, 1.4, 1.0, 0.6};
+  double settle_time = 0.2;                         // the first step: the poured seeds fall and fluidize [s]
+  double hold_time_quick = 0.1, hold_time_paper = 0.25;  // every later step [s]
+  double average_fraction = 0.5;                    // the last share of each step averaged [-]
+  double cell_size = 2.2e-3;                        // gas cells [m]: L / round(L / cell_size), ≥ the seed's 2 mm
+  int plenum_cells = 2;                             // gas layers under the distributor
+  int dem_steps_per_coupling = 50;
+  double fixed_bed_fraction = 0.8;                  // points with ΔP below this × W/A are the fixed bed
+  dem::DragCorrelation drag = dem::DragCorrelation::gidaspow;
+  dem::ShapeCorrection seed_shape = dem::ShapeCorrection::haider_levenspiel;
+  bool model_b_drag = false;                        // dem::CfdCouplingOptions::model_b_drag
+  double gas_density = dem::air_density_20c;        // [kg/m³]
+  double gas_viscosity = dem::air_viscosity_20c;    // [Pa·s]
+  double max_overlap_fraction = 0.3;                // seeds thrown about by a slugging bed
+  bool progress = true;                             // a line on stderr per velocity step
+};
+
+class FluidizationTest : public VirtualTest {
+public:
+  explicit FluidizationTest(FluidizationConfig c = {});
+  std::string name() const override { return "fluidization"; }
+  std::vector<std::string> factors() const override;
+  std::vector<std::string> responses() const override { return {"minimum_fluidization_velocity", "plateau_over_weight"}; }
+
+protected:
+  Responses evaluate(const core::ParameterSet& params, const std::vector<double>& factor_values,
+                     const RunOptions& options) const override;
+
+private:
+  FluidizationConfig config_;
+};
+
+// Keys: column_width_mm, seeds_quick, seeds_paper, velocity_fractions, settle_time, hold_time_quick,
+// hold_time_paper, average_fraction, cell_size_mm, plenum_cells, dem_steps_per_coupling,
+// fixed_bed_fraction, drag, seed_shape, model_b_drag, gas_density, gas_viscosity, max_overlap_fraction,
+// progress. InputError naming "fluidization.<key>" and its range for anything else or out of range.
+void from_json(const nlohmann::json& j, FluidizationConfig& c);
+
+}  // namespace demcal::lab
