@@ -101,7 +101,7 @@ TEST_CASE("fluidization: U_mf is the fixed-bed line's intersection with W/A, exa
   std::vector<lab::DefluidizationPoint> curve;
   for (double u = 1.2; u > -1e-9; u -= 0.1) curve.push_back({u, u < 0.45 ? 30 + 1000 * u : 480.0 + 0.0 * u});
   // Fixed-bed line 30 + 1000·U meets W/A = 480 at U = 0.45; the points below 0.8·W/A = 384 Pa (U ≤ 0.3) make the fit.
-  const lab::MinimumFluidization m = lab::minimum_fluidization(curve, 480.0);
+  const lab::MinimumFluidization m = lab::minimum_fluidization(curve, 480.0, 0.8);
   CHECK(m.velocity == doctest::Approx(0.45).epsilon(1e-12));
   CHECK(m.slope == doctest::Approx(1000).epsilon(1e-12));
   CHECK(m.intercept == doctest::Approx(30).epsilon(1e-9));
@@ -110,16 +110,16 @@ TEST_CASE("fluidization: U_mf is the fixed-bed line's intersection with W/A, exa
   CHECK(m.plateau == doctest::Approx(480));
   // A slugging bed's step mean below 0.8·W/A above the branch (ΔP falls) ends the fixed bed there.
   curve.push_back({0.35, 300});
-  CHECK(lab::minimum_fluidization(curve, 480.0).velocity == doctest::Approx(0.45).epsilon(1e-12));
-  CHECK(lab::minimum_fluidization(curve, 480.0).fixed_bed_top_velocity == doctest::Approx(0.3));
+  CHECK(lab::minimum_fluidization(curve, 480.0, 0.8).velocity == doctest::Approx(0.45).epsilon(1e-12));
+  CHECK(lab::minimum_fluidization(curve, 480.0, 0.8).fixed_bed_top_velocity == doctest::Approx(0.3));
   curve.pop_back();
   // A measured plateau 5 % low leaves U_mf on the W/A line and reports the plateau as measured.
   for (auto& p : curve)
     if (p.velocity > 0.45) p.pressure_drop = 456;
-  CHECK(lab::minimum_fluidization(curve, 480.0).velocity == doctest::Approx(0.45).epsilon(1e-12));
-  CHECK(lab::minimum_fluidization(curve, 480.0).plateau == doctest::Approx(456));
+  CHECK(lab::minimum_fluidization(curve, 480.0, 0.8).velocity == doctest::Approx(0.45).epsilon(1e-12));
+  CHECK(lab::minimum_fluidization(curve, 480.0, 0.8).plateau == doctest::Approx(456));
   const std::vector<lab::DefluidizationPoint> fluidized{{1.0, 480}, {0.8, 479}, {0.1, 100}};
-  CHECK_THROWS_WITH_AS(lab::minimum_fluidization(fluidized, 480.0), doctest::Contains("two"), core::InputError);
+  CHECK_THROWS_WITH_AS(lab::minimum_fluidization(fluidized, 480.0, 0.8), doctest::Contains("two"), core::InputError);
 }
 
 TEST_CASE("fluidization: Wen–Yu is Ergun at 1/(ψε³) = 14 and (1−ε)/(ψ²ε³) = 11, and Ergun's U_mf balances the weight") {

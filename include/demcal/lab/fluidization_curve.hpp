@@ -32,7 +32,7 @@ struct MinimumFluidization {
 // the lowest velocities up to the first whose ΔP reaches fixed_bed_fraction·W/A or falls. InputError ("fluidization.curve") with fewer than two
 // fixed-bed points of distinct U, or a line that does not rise with U.
 MinimumFluidization minimum_fluidization(const std::vector<DefluidizationPoint>& points, double weight_per_area,
-                                         double fixed_bed_fraction = 0.8);
+                                         double fixed_bed_fraction);
 
 double archimedes_number(double diameter, double particle_density, double gas_density, double gas_viscosity, double g);
 double wen_yu_minimum_fluidization(double diameter, double particle_density, double gas_density, double gas_viscosity,

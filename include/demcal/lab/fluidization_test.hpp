@@ -26,14 +26,16 @@ struct FluidizationConfig {
   int seeds_quick = 200, seeds_paper = 1000;
   // U / U_mf(Wen–Yu) of the steps, strictly decreasing; the first must fluidize the bed. demcal's bed
   // fluidizes at 2–5 × Wen–Yu (docs/lab-tests.md); 6 × is 2.9 m/s for the seed, half its terminal speed.
-  std::vector<double> velocity_fractions{6.0, 5.0, 4.0, 3.3, 2.7, 2.2, 1.8, 1.4, 1.0, 0.6};
+  std::vector<double> velocity_fractions{6.0, 4.5, 3.5, 2.8, 2.4, 2.1, 1.8, 1.55, 1.3, 1.1, 0.9, 0.7, 0.5, 0.3};
   double settle_time = 0.2;                         // the first step: the poured seeds fall and fluidize [s]
   double hold_time_quick = 0.1, hold_time_paper = 0.25;  // every later step [s]
   double average_fraction = 0.5;                    // the last share of each step averaged [-]
   double cell_size = 2.2e-3;                        // gas cells [m]: L / round(L / cell_size), ≥ the seed's 2 mm
   int plenum_cells = 2;                             // gas layers under the distributor
   int dem_steps_per_coupling = 50;
-  double fixed_bed_fraction = 0.8;                  // points with ΔP below this × W/A are the fixed bed
+  // The fixed bed's points have ΔP below this × W/A: nearer W/A a step's bed starts to move (its voidage
+  // rises, its ΔP wavers) and bends the line.
+  double fixed_bed_fraction = 0.7;
   dem::DragCorrelation drag = dem::DragCorrelation::gidaspow;
   dem::ShapeCorrection seed_shape = dem::ShapeCorrection::haider_levenspiel;
   bool model_b_drag = false;                        // dem::CfdCouplingOptions::model_b_drag
