@@ -159,8 +159,8 @@ TEST_CASE("fluidization: config keys are checked by name and range") {
 }
 
 TEST_CASE("fluidization: a small seed bed defluidizes near W/A, and its U_mf rises with the seed's density") {
-  // 60 seeds in the 6.6 mm periodic column form a bed about five seeds deep whose voidage (0.5–0.65)
-  // lies far from the ε_mf ≈ 0.47 Wen–Yu's constants stand for, and whose top and bottom are smeared
+  // 60 seeds in the 6.6 mm periodic column form a bed a few seeds deep, still loose when it starts to
+  // move (ε far above the ε_mf ≈ 0.47 Wen–Yu's constants stand for), whose top and bottom are smeared
   // over a 2.2 mm gas cell: its U_mf is compared with Ergun's at its own voidage (within a factor 2),
   // not with Wen–Yu's, and the check that cannot depend on that is the trend with density. Wen–Yu
   // puts U_mf at 2.5 × for four times the density (Ar × 4); 1.5 × is required.
@@ -181,7 +181,7 @@ TEST_CASE("fluidization: a small seed bed defluidizes near W/A, and its U_mf ris
                         r->value("minimum_fluidization_velocity"), d["umf_over_wen_yu"].get<double>(), d["umf_over_ergun"].get<double>(),
                         d["voidage_at_umf"].get<double>(), r->value("plateau_over_weight")));
     // The plateau is the mean of the steps above U_mf; the slugging bed's ΔP swings by tens of % within
-    // a step, and 0.03 s of averaging catches part of a cycle (0.80 and 0.98 W/A here): 25 %.
+    // a step, and 0.03 s of averaging catches part of a cycle: 25 %.
     CHECK(r->value("plateau_over_weight") == doctest::Approx(1.0).epsilon(0.25));
     CHECK(d["umf_over_ergun"].get<double>() > 0.5);
     CHECK(d["umf_over_ergun"].get<double>() < 2.0);

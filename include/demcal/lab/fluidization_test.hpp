@@ -25,7 +25,7 @@ struct FluidizationConfig {
   double column_width = 6.6e-3;  // side L of the periodic square column [m]: three 2.2 mm cells
   int seeds_quick = 200, seeds_paper = 1000;
   // U / U_mf(Wen–Yu) of the steps, strictly decreasing; the first must fluidize the bed. demcal's bed
-  // fluidizes at 2–5 × Wen–Yu (docs/lab-tests.md); 6 × is 2.9 m/s for the seed, half its terminal speed.
+  // fluidizes at 1.6–5 × Wen–Yu (docs/lab-tests.md); 6 × is 2.9 m/s for the seed, half its terminal speed.
   std::vector<double> velocity_fractions{6.0, 4.5, 3.5, 2.8, 2.4, 2.1, 1.8, 1.55, 1.3, 1.1, 0.9, 0.7, 0.5, 0.3};
   double settle_time = 0.2;                         // the first step: the poured seeds fall and fluidize [s]
   double hold_time_quick = 0.1, hold_time_paper = 0.25;  // every later step [s]
