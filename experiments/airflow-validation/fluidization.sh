@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Minimum fluidization of the seed bed (issue 27): the defluidization curve dP(U) of `demcal lab
-# fluidization` on the paper-data set, as the coupling runs (model-A drag coefficient in the -grad p
-# gas) and with "model_b_drag": true; the table of both and a plot of dP against U with W/A.
+# fluidization` on the paper-data set with the model-B drag coefficient (the default) and with the model-A one
+# the coupling used before 2026-12-25 ("model_b_drag": false); the table of both and a plot of dP against U with W/A.
 # Usage: experiments/airflow-validation/fluidization.sh [OUT] [PROFILE]   defaults: out/fluidization, quick
 set -euo pipefail
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
@@ -9,16 +9,16 @@ cd "$(dirname "$0")/../.."
 out=${1:-out/fluidization}
 profile=${2:-quick}
 mkdir -p "$out"
-echo '{"model_b_drag": true}' > "$out/model_b.json"
+echo '{"model_b_drag": false}' > "$out/model_a.json"
 # CPU seconds of each run (user + system) go to $out/<name>.cpu.
 /usr/bin/time -f "%U %S" -o "$out/fluidization.cpu" \
-  build/demcal lab fluidization --paper-data --profile "$profile" --json > "$out/fluidization.json"
+  build/demcal lab fluidization --paper-data --profile "$profile" --config "$out/model_a.json" --json > "$out/fluidization.json"
 /usr/bin/time -f "%U %S" -o "$out/fluidization_model_b.cpu" \
-  build/demcal lab fluidization --paper-data --profile "$profile" --config "$out/model_b.json" --json > "$out/fluidization_model_b.json"
+  build/demcal lab fluidization --paper-data --profile "$profile" --json > "$out/fluidization_model_b.json"
 python3 - "$out" <<'PY'
 import json, sys
 out = sys.argv[1]
-runs = [("as coupled (default)", "fluidization"), ("model_b_drag", "fluidization_model_b")]
+runs = [("model-A coefficient (model_b_drag false)", "fluidization"), ("model-B (default)", "fluidization_model_b")]
 for label, name in runs:
     d = json.load(open(f"{out}/{name}.json"))["result"]["diagnostics"]
     v = {x["name"]: x["value"] for x in json.load(open(f"{out}/{name}.json"))["result"]["values"]}
@@ -46,7 +46,7 @@ set xlabel "superficial gas velocity U (m/s)"
 set ylabel "bed pressure drop {/Symbol D}P (Pa)"
 set key top left
 set grid
-plot "$out/fluidization.dat" u 1:2:3 w yerrorlines t "as coupled (model-A {/Symbol b} in a -{/Symbol \321}p gas)", \
+plot "$out/fluidization.dat" u 1:2:3 w yerrorlines t "model-A {/Symbol b} in a -{/Symbol \321}p gas (before 2026-12-25)", \
      "$out/fluidization_model_b.dat" u 1:2:3 w yerrorlines t "model\\\_b\\\_drag ({/Symbol b}/{/Symbol e})", \
      $wa w l dt 2 t "W/A"
 GP

@@ -41,7 +41,7 @@ struct CfdCouplingOptions {
   // must take the bed's whole pressure drop by drag; the correlations (Gidaspow's Ergun and Wen–Yu)
   // give the model-A coefficient, whose gas feels −ε_g∇p, and β_B = β_A/ε_g (Zhou et al., JFM 661,
   // 2010). Off, a fixed bed's pressure drop is ε_g times Ergun's (lab/fluidization_test.hpp).
-  bool model_b_drag = false;
+  bool model_b_drag = true;
 };
 
 class CfdCoupling {

@@ -38,7 +38,7 @@ struct FluidizationConfig {
   double fixed_bed_fraction = 0.7;
   dem::DragCorrelation drag = dem::DragCorrelation::gidaspow;
   dem::ShapeCorrection seed_shape = dem::ShapeCorrection::haider_levenspiel;
-  bool model_b_drag = false;                        // dem::CfdCouplingOptions::model_b_drag
+  bool model_b_drag = true;                         // dem::CfdCouplingOptions::model_b_drag
   double gas_density = dem::air_density_20c;        // [kg/m³]
   double gas_viscosity = dem::air_viscosity_20c;    // [Pa·s]
   double max_overlap_fraction = 0.3;                // seeds thrown about by a slugging bed
