@@ -125,7 +125,8 @@ TEST_CASE("Gidaspow: Wen–Yu tends to the single particle in dilute gas; Ergun 
   // Crowding raises the drag of each particle: ε_g^(−2.65) (at ε_g·Re).
   CHECK(law.coefficient(s, d, 0.9) > law.coefficient(s, d, 1.0));
   // Ergun (1952): ΔP/L = 150·μ·ε_s²·U/(ε_g³·d²) + 1.75·ρ·ε_s·U²/(ε_g³·d), superficial U = ε_g·s.
-  // The bed's drag per unit volume, n·K_p·s with n = ε_s/V_p, balances ε_g·ΔP/L (the gas feels −ε_g∇p).
+  // The bed's drag per unit volume, n·K_p·s with n = ε_s/V_p, balances ε_g·ΔP/L: Gidaspow's β is the model-A
+  // coefficient (its gas feels −ε_g∇p); the coupling divides it by ε_g for demcal's −∇p gas (dem/cfd_coupling.hpp).
   const double eps = 0.45, solids = 1 - eps, U = eps * s;
   const double ergun = 150 * law.viscosity * solids * solids * U / (eps * eps * eps * d * d) +
                        1.75 * law.density * solids * U * U / (eps * eps * eps * d);

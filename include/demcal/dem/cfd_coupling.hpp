@@ -1,7 +1,8 @@
 // Two-way CFD-DEM coupling of a dem::System with a GasFlow through drag (the paper's Eq. 12:
 // S = Σ F_D / V per cell), once every coupling interval Δt_c = N·Δt_DEM [s]:
 //   ε_c = 1 − Σ_p w_pc·V_p / V_cell                    voidage by cloud-in-cell deposit [-]
-//   K_p = law.coefficient(|u(x_p) − v_p|, d_p, ε(x_p), h)  per particle [kg/s]
+//   K_p = law.coefficient(|u(x_p) − v_p|, d_p, ε(x_p), h) / ε(x_p)  per particle [kg/s]: the law's
+//         model-A coefficient made model B's for a gas that feels −∇p (model_b_drag, the default)
 //   K_c = Σ_p w_pc·K_p / V_cell [kg/(m³·s)],  (K ū_p)_c = Σ_p w_pc·K_p·v_p / V_cell [N/m³]
 //   the gas advances Δt_c with S = K_c·(u − ū_p) implicit in u;
 //   F_p = K_p·(ũ(x_p) − v_p) [N], held on particle p for the N DEM steps that follow,
