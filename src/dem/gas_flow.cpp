@@ -52,6 +52,12 @@ GasFlow::GasFlow(const GasGrid& grid, GasFlowOptions options) : grid_(grid), opt
     throw InputError("gas.max_time_step", fmt::format("must be a positive time [s], got {}", options_.max_time_step));
   core::require_in_range("gas.pressure_tolerance", options_.pressure_tolerance, 1e-15, 1e-2);
   core::require_in_range("gas.pressure_max_iterations", static_cast<long long>(options_.pressure_max_iterations), 1LL, 1LL << 30);
+  if (turbulent()) {
+    core::require_in_range("gas.turbulence.inlet_intensity", options_.turbulence.inlet_intensity, 1e-4, 1.0);
+    core::require_in_range("gas.turbulence.inlet_length_scale", options_.turbulence.inlet_length_scale, 0.0, 1e3);
+    if (options_.eddy_viscosity != 0.0)
+      throw InputError("gas.eddy_viscosity", fmt::format("must be 0 with k–ε (μ_t comes from k and ε), got {} Pa·s", options_.eddy_viscosity));
+  }
   set_body_force(options_.body_force);
 
   const auto n = static_cast<std::size_t>(total);
@@ -60,6 +66,10 @@ GasFlow::GasFlow(const GasGrid& grid, GasFlowOptions options) : grid_(grid), opt
   previous_voidage_.assign(n, 1.0);
   pressure_.assign(n, 0.0);
   exchange_k_.assign(n, 0.0);
+  mu_eff_.assign(n, options_.viscosity + options_.eddy_viscosity);
+  mu_wall_ = mu_eff_;
+  max_mu_eff_ = mu_eff_[0];
+  wall_sides_.assign(n, 0);
   for (int a = 0; a < 3; ++a) {
     exchange_ku_[a].assign(n, 0.0);
     std::size_t nf = 1;
@@ -247,9 +257,16 @@ void GasFlow::classify_faces() {
       if (type == FaceType::wall || type == FaceType::closed || type == FaceType::inlet) u_[a][f] = value;
     });
   }
-  for (std::size_t c = 0; c < solid_.size(); ++c)
+  for (std::size_t c = 0; c < solid_.size(); ++c) {
     if (solid_[c]) voidage_[c] = previous_voidage_[c] = 1.0;
+    wall_sides_[c] = 0;
+    if (solid_[c]) continue;
+    for (int a = 0; a < 3; ++a)
+      for (int side : {-1, 1})
+        if (face_type_[a][cell_face(c, a, side)] == FaceType::wall) wall_sides_[c] |= static_cast<unsigned char>(1u << (2 * a + (side > 0)));
+  }
   classified_ = true;
+  if (turbulent()) initialise_turbulence();
 }
 
 double GasFlow::face_voidage(int axis, std::size_t f) const {
@@ -345,14 +362,15 @@ double GasFlow::stable_time_step() const {
     if (!solid_[c]) eps_low = std::min({eps_low, voidage_[c], previous_voidage_[c]});
   // The diffusive flux carries ε of an interface and the face's inertia ε of the face; their ratio is
   // at most 1/ε_low.
-  const double nu = (options_.viscosity + options_.eddy_viscosity) / options_.density;
+  const double nu = max_mu_eff_ / options_.density;
   const double diffusive = 6.0 * nu / (eps_low * grid_.cell_size * grid_.cell_size);
   return std::min(options_.max_time_step, options_.cfl / (advective + diffusive));
 }
 
-double GasFlow::tangential_value(int a, const std::array<int, 3>& idx, int b, int side) const {
+double GasFlow::tangential_value(int a, const std::array<int, 3>& idx, int b, int side, bool* wall) const {
   const std::size_t f = face_index(a, idx);
   const double own = u_[a][f];
+  if (wall) *wall = false;
   std::array<int, 3> nb = idx;
   nb[b] += side;
   if (nb[b] < 0 || nb[b] >= grid_.cells[b]) {
@@ -367,19 +385,27 @@ double GasFlow::tangential_value(int a, const std::array<int, 3>& idx, int b, in
           for (int d = 0; d < 3; ++d)
             edge[d] += grid_.cell_size * (d == a ? idx[d] : (d == b ? (side > 0 ? grid_.cells[b] : 0) : idx[d] + 0.5));
           if (!bc.region || bc.region(edge)) return 2.0 * bc.velocity[a] - own;
+          if (wall) *wall = true;
           return -own;
         }
-        default: return -own;  // no-slip wall half a cell away
+        default:  // no-slip wall half a cell away
+          if (wall) *wall = true;
+          return -own;
       }
     }
   }
   const std::size_t g = face_index(a, nb);
-  if (face_type_[a][g] == FaceType::closed) return -own;  // a solid block: the wall lies between
+  if (face_type_[a][g] == FaceType::closed) {  // a solid block: the wall lies between
+    if (wall) *wall = true;
+    return -own;
+  }
   return u_[a][g];
 }
 
 void GasFlow::predict(double dt) {
-  const double rho = options_.density, mu = options_.viscosity + options_.eddy_viscosity;
+  const double rho = options_.density;
+  const bool uniform_viscosity = !turbulent();
+  const double mu = options_.viscosity + options_.eddy_viscosity;
   const double h = grid_.cell_size, area = h * h, volume = h * h * h;
   for (int a = 0; a < 3; ++a) {
     std::array<int, 3> dims{grid_.cells[0], grid_.cells[1], grid_.cells[2]};
@@ -410,31 +436,37 @@ void GasFlow::predict(double dt) {
             const double mass = rho * previous_voidage_[cell] * transport * area;
             const double upwind = (transport > 0.0) == (side > 0) ? uf : uo;
             net_out += side * mass * upwind;
-            diffusion += mu * voidage_[cell] * (uo - uf) * h;
+            diffusion += mu_eff_[cell] * voidage_[cell] * (uo - uf) * h;
           }
           // Across the other two axes: the sides are cell edges.
           for (int b = 0; b < 3; ++b) {
             if (b == a) continue;
             for (int side : {-1, 1}) {
               const double transport = 0.5 * (u_[b][cell_face(cl, b, side)] + u_[b][cell_face(ch, b, side)]);
-              double eps_sum = 0.0, eps_old_sum = 0.0;
+              double eps_sum = 0.0, eps_old_sum = 0.0, eps_mu_sum = 0.0;
               int count = 0;
               for (std::size_t cell : {cl, ch}) {
                 eps_sum += voidage_[cell];
                 eps_old_sum += previous_voidage_[cell];
+                eps_mu_sum += voidage_[cell] * mu_eff_[cell];
                 ++count;
                 const long nb = neighbour_cell(cell, b, side);
                 if (nb >= 0 && !solid_[nb]) {
                   eps_sum += voidage_[nb];
                   eps_old_sum += previous_voidage_[nb];
+                  eps_mu_sum += voidage_[nb] * mu_eff_[nb];
                   ++count;
                 }
               }
-              const double uo = tangential_value(a, idx, b, side);
+              bool wall = false;
+              const double uo = tangential_value(a, idx, b, side, &wall);
               const double mass = rho * (eps_old_sum / count) * transport * area;
               const double upwind = (transport > 0.0) == (side > 0) ? uf : uo;
               net_out += side * mass * upwind;
-              diffusion += mu * (eps_sum / count) * (uo - uf) * h;
+              // The edge's viscosity: the cells around it, or at a wall the wall functions' viscosity.
+              const double eps_mu = uniform_viscosity ? mu * (eps_sum / count)
+                                                      : (wall ? 0.5 * (mu_wall_[cl] + mu_wall_[ch]) * (eps_sum / count) : eps_mu_sum / count);
+              diffusion += eps_mu * (uo - uf) * h;
             }
           }
           const double eps_old = 0.5 * (previous_voidage_[cl] + previous_voidage_[ch]);
@@ -604,6 +636,8 @@ void GasFlow::project(double dt, bool initial) {
 
 void GasFlow::step(double dt) {
   require_classified();
+  if (turbulent() && k_.empty())
+    throw InputError("gas.turbulence", "k–ε needs initial k and ε: call set_turbulence(k, ε) or give the box an inlet");
   const double limit = stable_time_step();
   if (!(std::isfinite(dt) && dt > 0.0 && dt <= limit * (1.0 + 1e-12))) {
     double umax = 0.0;
@@ -613,6 +647,7 @@ void GasFlow::step(double dt) {
   }
   predict(dt);
   project(dt, false);
+  if (turbulent()) update_turbulence(dt);
   for (int a = 0; a < 3; ++a)
     for (std::size_t f = 0; f < u_[a].size(); ++f) {
       if (!std::isfinite(u_[a][f]))

@@ -15,10 +15,10 @@
 // dynamic pressure. Pressure enters as −∇p (the paper's form, "model B"): particles feel drag only,
 // no −V_p∇p buoyancy; the neglected buoyancy is ρ_g/ρ_s ≈ 10⁻³ of their weight.
 //
-// Not modelled: the paper's standard k–ε turbulence model. Only molecular viscosity and an optional
-// constant eddy viscosity μ_t act, so the turbulent dispersion of powder by velocity fluctuations is
-// missing and the inlet jet is not smoothed by a turbulent viscosity that grows where the shear is
-// strong (a constant μ_t smooths it everywhere alike).
+// Turbulence: laminar (molecular μ plus an optional constant eddy viscosity), or the paper's standard
+// k–ε model with wall functions (k_epsilon.hpp): μ_t = ρC_μk²/ε per cell, and at a wall the momentum
+// equation sees the wall-function viscosity instead of μ. The dispersion of particles by the gas's
+// fluctuations (a random walk on k) is not modelled: particles feel the mean gas velocity.
 //
 // Scheme: staggered (MAC) grid, p and ε at cell centres, each velocity component on the cell faces
 // normal to it; fractional-step projection per time step Δt:
@@ -31,7 +31,10 @@
 // are face fluxes, so without walls, inlets and outlets Σ ερuV changes only by f and S (periodic box).
 // The pressure equation is symmetric positive definite and solved by Eigen's conjugate gradient with
 // an incomplete-Cholesky preconditioner; with no outlet one cell's pressure is pinned at 0.
-// Stable step: Δt·(Σ_a max|u_a|/Δ + 6ν_eff/(ε_min Δ²)) ≤ CFL (upwind advection + explicit diffusion).
+// k and ε are cell-centred, advected upwind with the projected face fluxes, diffused explicitly, and
+// their destruction terms are point-implicit, so they stay positive.
+// Stable step: Δt·(Σ_a max|u_a|/Δ + 6ν_eff/(ε_min Δ²)) ≤ CFL (upwind advection + explicit diffusion),
+// ν_eff the largest of (μ + μ_t)/ρ and the wall-function viscosity over /ρ over the cells.
 #pragma once
 #include <array>
 #include <cstddef>
@@ -44,6 +47,7 @@
 
 #include "demcal/dem/contact_law.hpp"
 #include "demcal/dem/drag.hpp"
+#include "demcal/dem/k_epsilon.hpp"
 
 namespace demcal::dem {
 
@@ -76,6 +80,7 @@ struct GasFlowOptions {
   double pressure_tolerance = 1e-10;     // relative residual of the pressure solve
   int pressure_max_iterations = 5000;
   Vec3 body_force = Vec3::Zero();  // f [N/m³]
+  TurbulenceOptions turbulence;
 };
 
 // (cell, weight) of the trilinear stencil on cell centres, restricted to fluid cells, Σ weight = 1.
@@ -121,6 +126,9 @@ public:
   void set_momentum_exchange(std::span<const double> coefficient, std::span<const Vec3> coefficient_times_particle_velocity);
   // Sets u on every open face from a field of the face centre, then projects it divergence-free.
   void set_velocity(const std::function<Vec3(const Vec3&)>& velocity);
+  // k–ε: uniform initial k [m²/s²] and ε [m²/s³]. Without it the first step starts from the first
+  // inlet's values, and a box without an inlet is an InputError.
+  void set_turbulence(double k, double epsilon);
 
   // Time stepping.
   double stable_time_step() const;
@@ -133,6 +141,10 @@ public:
 
   // Field accessors.
   double voidage(std::size_t c) const { return voidage_[c]; }
+  // k [m²/s²], ε [m²/s³] (0 when laminar) and μ + μ_t [Pa·s] of a cell.
+  double turbulent_kinetic_energy(std::size_t c) const { return k_.empty() ? 0.0 : k_[c]; }
+  double turbulent_dissipation(std::size_t c) const { return dissipation_.empty() ? 0.0 : dissipation_[c]; }
+  double effective_viscosity(std::size_t c) const { return mu_eff_[c]; }
   double pressure(std::size_t c) const { return pressure_[c]; }
   Vec3 cell_velocity(std::size_t c) const;   // face average at the centre [m/s]
   Vec3 velocity_at(const Vec3& x) const;  // trilinear in cell-centre velocities
@@ -177,7 +189,17 @@ private:
   void predict(double dt);
   void project(double dt, bool initial);
   void solve_pressure(double dt, bool initial);
-  double tangential_value(int a, const std::array<int, 3>& idx, int b, int side) const;
+  // The velocity u_a one cell beyond face idx along b (ghost values at boundaries); *wall is set when
+  // a no-slip wall lies half a cell away.
+  double tangential_value(int a, const std::array<int, 3>& idx, int b, int side, bool* wall = nullptr) const;
+  bool turbulent() const { return options_.turbulence.model == GasTurbulence::k_epsilon; }
+  // gas_turbulence.cpp: k–ε.
+  void initialise_turbulence();
+  void refresh_viscosity();
+  void update_turbulence(double dt);
+  double ghost_cell_velocity(std::size_t c, int a, int b, int side) const;  // u_a of c's neighbour along b
+  double production(std::size_t c) const;                                    // G_k of an interior cell [W/m³]
+  double wall_cell_production(std::size_t c) const;                          // G_k of the wall functions [W/m³]
   double max_abs_velocity(int axis) const;
 
   GasGrid grid_;
@@ -191,6 +213,12 @@ private:
   std::array<std::vector<double>, 3> u_, u_star_, face_a_;   // per axis: faces
   std::array<std::vector<FaceType>, 3> face_type_;
   std::array<std::vector<double>, 3> u_mean_;                 // time-integrated over the last advance
+  std::vector<double> k_, dissipation_;                       // per cell, k–ε only
+  std::vector<double> mu_eff_, mu_wall_;                      // per cell: μ + μ_t, and the viscosity a wall sees
+  std::vector<unsigned char> wall_sides_;                     // per cell: bit 2a + (side > 0) set for a wall face
+  std::array<double, 6> inlet_k_{}, inlet_dissipation_{};     // per box face
+  double max_mu_eff_ = 0.0;
+  bool turbulence_set_ = false;
   double mean_span_ = 0.0;
   bool classified_ = false;
   bool has_outlet_ = false;
