@@ -25,7 +25,7 @@ import json, sys
 r = json.load(open(sys.argv[1]))["result"]
 for v in r["values"]: print(f"  {v['name']} = {v['value']:.4g} {v['unit']}")
 d = r["diagnostics"]
-for k in ("seeds", "powder_parcels", "gas_cells", "cell_size_mm", "bin_size_mm", "simulated_time_s", "dem_steps", "wall_time_s"):
+for k in ("seeds", "powder_parcels", "gas_cells", "gas", "bin_size_mm", "simulated_time_s", "dem_steps", "wall_time_s"):
     print(f"  {k}: {d[k]}")
 for s in d["speeds"]:
     print(f"  {s['inlet_velocity_m_per_s']:>4} m/s: final M {s['final_lacey']:.3f}, C_v {s['final_powder_cv']:.3f}, "

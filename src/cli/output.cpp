@@ -49,7 +49,7 @@ core::ParameterSet load_parameters(const std::string& file, bool paper, const st
 nlohmann::json with_default_geometry(const std::string& test, nlohmann::json config) {
   if (test == "repose" && config.is_object() && !config.contains("geometry"))
     config["geometry"] = std::string(DEMCAL_SOURCE_DIR) + "/data/geometry/ft104b_repose.json";
-  if (test == "mixing" && config.is_object() && !config.contains("geometry"))
+  if ((test == "mixing" || test == "pot-flow") && config.is_object() && !config.contains("geometry"))
     config["geometry"] = std::string(DEMCAL_SOURCE_DIR) + "/data/geometry/coating_pot.json";
   return config;
 }

@@ -31,10 +31,10 @@ FluidizationTest::FluidizationTest(FluidizationConfig c) : config_(std::move(c))
     if (k > 0 && !(f[k] < f[k - 1]))
       throw core::InputError("fluidization.velocity_fractions", "must decrease strictly: the bed is defluidized step by step");
   }
-  if (config_.cell_size < fluidization_min_cell_size || config_.column_width < 3 * config_.cell_size * (1 - 1e-9))
+  if (config_.cell_size < min_coupled_cell_size || config_.column_width < 3 * config_.cell_size * (1 - 1e-9))
     throw core::InputError("fluidization.cell_size_mm",
                            fmt::format("{:.3g} mm must be at least {:.3g} mm (a seed is 2 mm long) and a third of column_width_mm ({:.3g} mm) at most",
-                                       config_.cell_size * 1e3, fluidization_min_cell_size * 1e3, config_.column_width * 1e3));
+                                       config_.cell_size * 1e3, min_coupled_cell_size * 1e3, config_.column_width * 1e3));
 }
 
 std::vector<std::string> FluidizationTest::factors() const {
@@ -288,14 +288,14 @@ void from_json(const json& j, FluidizationConfig& c) {
     }
   double seeds_quick = c.seeds_quick, seeds_paper = c.seeds_paper, plenum = c.plenum_cells, n_couple = c.dem_steps_per_coupling;
   core::read_number_fields(numbers, "fluidization",
-                           {{"column_width_mm", &c.column_width, 3 * fluidization_min_cell_size * 1e3, 100, 1e-3},
+                           {{"column_width_mm", &c.column_width, 3 * min_coupled_cell_size * 1e3, 100, 1e-3},
                             {"seeds_quick", &seeds_quick, 4, 1e5, 1, true},
                             {"seeds_paper", &seeds_paper, 4, 1e5, 1, true},
                             {"settle_time", &c.settle_time, 1e-3, 100, 1},
                             {"hold_time_quick", &c.hold_time_quick, 1e-3, 100, 1},
                             {"hold_time_paper", &c.hold_time_paper, 1e-3, 100, 1},
                             {"average_fraction", &c.average_fraction, 0.01, 1, 1},
-                            {"cell_size_mm", &c.cell_size, fluidization_min_cell_size * 1e3, 50, 1e-3},
+                            {"cell_size_mm", &c.cell_size, min_coupled_cell_size * 1e3, 50, 1e-3},
                             {"plenum_cells", &plenum, 1, 20, 1, true},
                             {"dem_steps_per_coupling", &n_couple, 1, 10000, 1, true},
                             {"fixed_bed_fraction", &c.fixed_bed_fraction, 0.1, 0.99, 1},

@@ -16,6 +16,7 @@
 #include "demcal/dem/system.hpp"
 #include "demcal/lab/lab_materials.hpp"
 #include "demcal/lab/mixing_index.hpp"
+#include "demcal/lab/pot_gas.hpp"
 #include "demcal/lab/suspension_test.hpp"
 
 namespace demcal::lab {
@@ -27,9 +28,7 @@ MixingTest::MixingTest(MixingConfig c) : config_(std::move(c)) {
   if (config_.pot.profile.size() < 2) throw core::InputError("mixing.geometry", "is required: a coating-pot file or object");
   if (config_.inlet_velocities.empty()) throw core::InputError("mixing.inlet_velocities", "needs at least one speed");
   for (double u : config_.inlet_velocities) core::require_in_range("mixing.inlet_velocities", u, 0.0, 50.0);
-  if (config_.cell_size < 2.2e-3 || config_.cell_size > 0.05)
-    throw core::InputError("mixing.cell_size",
-                           fmt::format("value {} m must be in [0.0022, 0.05] (larger than a seed, 2 mm long)", config_.cell_size));
+  core::require_in_range("mixing.cell_size", config_.gas.cell_size, min_coupled_cell_size, 0.05);
 }
 
 std::vector<std::string> MixingTest::factors() const {
@@ -137,35 +136,15 @@ Responses MixingTest::evaluate(const core::ParameterSet& params, const std::vect
     s.set_time_step_fraction(lab_time_step_fraction);
     require_affordable("mixing", duration, s.time_step(), static_cast<double>(s.size()), o);
 
-    // Gas box around the pot; cells outside r(z) are solid, the distributor is the inlet, the screen the outlet.
-    const double R = pot.max_radius(), cell = config_.cell_size;
-    dem::GasGrid grid;
-    const int nxy = static_cast<int>(std::ceil(2 * R / cell)) + 2;
-    grid.cell_size = cell;
-    grid.cells = {nxy, nxy, static_cast<int>(std::ceil((pot.top() - pot.bottom()) / cell))};
-    grid.origin = Vec3(-0.5 * nxy * cell, -0.5 * nxy * cell, pot.bottom());
-    dem::GasFlowOptions gas_options;
-    gas_options.density = config_.gas_density;
-    gas_options.viscosity = config_.gas_viscosity;
-    gas_options.eddy_viscosity = config_.eddy_viscosity;
-    dem::GasFlow gas(grid, gas_options);
-    gas.mark_solid([&](const Vec3& x) { return x.head<2>().norm() >= pot.radius_at(x.z()); });
-    dem::GasBoundary inlet;
-    inlet.kind = dem::GasBoundaryKind::inlet;
-    inlet.velocity = Vec3(0, 0, u_in);
-    inlet.region = [&](const Vec3& x) { return x.head<2>().norm() < pot.inlet_radius(); };
-    gas.set_boundary(dem::BoxFace::z_low, inlet);
-    dem::GasBoundary outlet;
-    outlet.kind = dem::GasBoundaryKind::outlet;
-    gas.set_boundary(dem::BoxFace::z_high, outlet);
-    gas.set_velocity([&](const Vec3&) { return Vec3(0, 0, u_in); });
+    dem::GasFlow gas = make_pot_gas(pot, u_in, config_.gas);
+    const dem::GasGrid& grid = gas.grid();
     cells = gas.cell_count();
 
     dem::CfdCouplingOptions coupling_options;
     coupling_options.dem_steps_per_coupling = config_.dem_steps_per_coupling;
     coupling_options.drag.correlation = config_.drag;
-    coupling_options.drag.density = config_.gas_density;
-    coupling_options.drag.viscosity = config_.gas_viscosity;
+    coupling_options.drag.density = config_.gas.options.density;
+    coupling_options.drag.viscosity = config_.gas.options.viscosity;
     // Seeds carry the shape correction of their measured ellipsoid (as the suspension test).
     dem::DragLaw seed_law = coupling_options.drag;
     seed_law.shape = config_.seed_shape;
@@ -271,12 +250,11 @@ Responses MixingTest::evaluate(const core::ParameterSet& params, const std::vect
   d["seed_drag_shape"] = fmt::format("{}, sphericity {:.3f}", dem::keyword(config_.seed_shape),
                                      config_.seed_shape == dem::ShapeCorrection::none ? 1.0 : seed_sphericity);
   d["gas_cells"] = cells;
-  d["cell_size_mm"] = config_.cell_size * 1e3;
   d["bin_size_mm"] = bin * 1e3;
   d["simulated_time_s"] = duration;
   d["dem_steps"] = total_steps;
   d["pot"] = pot.name;
-  d["turbulence"] = "none (laminar, constant eddy viscosity " + fmt::format("{}", config_.eddy_viscosity) + " Pa·s); the paper uses k–ε";
+  d["gas"] = describe(config_.gas, pot);
   d["paper_best_inlet_velocity_m_per_s"] = 3.5;
   d["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
   d["speeds"] = per_speed;
@@ -296,6 +274,7 @@ void from_json(const json& j, MixingConfig& c) {
     numbers.erase("inlet_velocities");
   }
   read_drag_keys(j, numbers, "mixing", c.drag, c.seed_shape);
+  read_pot_gas_keys(j, numbers, "mixing", c.gas);
   if (j.contains("progress")) {
     c.progress = core::get_as<bool>(j["progress"], "mixing.progress");
     numbers.erase("progress");
@@ -309,17 +288,13 @@ void from_json(const json& j, MixingConfig& c) {
                             {"powder_paper", &powder_paper, 2, 1e6, 1, true},
                             {"simulated_time_quick", &c.simulated_time_quick, 1e-3, 100, 1},
                             {"simulated_time_paper", &c.simulated_time_paper, 1e-3, 100, 1},
-                            {"cell_size", &c.cell_size, 2.2e-3, 0.05, 1},
                             {"bin_diameters", &c.bin_diameters, 1, 100, 1},
                             {"sample_interval", &c.sample_interval, 1e-5, 10, 1},
                             {"final_fraction", &c.final_fraction, 0.01, 1, 1},
                             {"dem_steps_per_coupling", &n_couple, 1, 10000, 1, true},
                             {"powder_diameter_mm", &c.powder_diameter, 1e-3, 10, 1e-3},
                             {"coarse_grain", &c.coarse_grain, 1, 100, 1},
-                            {"max_overlap_fraction", &c.max_overlap_fraction, 0.01, 0.5, 1},
-                            {"eddy_viscosity", &c.eddy_viscosity, 0, 10, 1},
-                            {"gas_density", &c.gas_density, 1e-3, 1e4, 1},
-                            {"gas_viscosity", &c.gas_viscosity, 1e-7, 1, 1}});
+                            {"max_overlap_fraction", &c.max_overlap_fraction, 0.01, 0.5, 1}});
   c.seeds_quick = static_cast<int>(seeds_quick);
   c.seeds_paper = static_cast<int>(seeds_paper);
   c.powder_quick = static_cast<int>(powder_quick);

@@ -6,11 +6,12 @@
 #include "demcal/lab/suspension_test.hpp"
 #include "demcal/lab/mixing_test.hpp"
 #include "demcal/lab/fluidization_test.hpp"
+#include "demcal/lab/pot_flow_test.hpp"
 
 namespace demcal::lab {
 
 const std::vector<std::string>& virtual_test_names() {
-  static const std::vector<std::string> names{"rebound", "incline", "rolling", "repose", "suspension", "mixing", "fluidization"};
+  static const std::vector<std::string> names{"rebound", "incline", "rolling", "repose", "suspension", "mixing", "fluidization", "pot-flow"};
   return names;
 }
 
@@ -24,6 +25,11 @@ std::unique_ptr<VirtualTest> make_virtual_test(const std::string& name, const nl
     if (!config.contains("geometry"))
       throw core::InputError("mixing.geometry", "is required: a coating-pot file (data/geometry/coating_pot.json) or its object");
     return std::make_unique<MixingTest>(config.get<MixingConfig>());
+  }
+  if (name == "pot-flow") {
+    if (!config.contains("geometry"))
+      throw core::InputError("pot-flow.geometry", "is required: a coating-pot file (data/geometry/coating_pot.json) or its object");
+    return std::make_unique<PotFlowTest>(config.get<PotFlowConfig>());
   }
   if (name == "repose") {
     if (!config.contains("geometry"))

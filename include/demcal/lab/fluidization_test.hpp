@@ -17,16 +17,13 @@
 #include <vector>
 
 #include "demcal/dem/drag.hpp"
+#include "demcal/lab/lab_materials.hpp"
 #include "demcal/lab/virtual_test.hpp"
 
 namespace demcal::lab {
 
-// Gas cells no smaller than this [m]: the seed is 2 mm long, and the coupling needs cells at least as
-// large as the bodies it deposits.
-inline constexpr double fluidization_min_cell_size = 2.2e-3;
-
 struct FluidizationConfig {
-  double column_width = 3 * fluidization_min_cell_size;  // side L of the periodic square column [m]: three cells
+  double column_width = 3 * min_coupled_cell_size;  // side L of the periodic square column [m]: three cells
   int seeds_quick = 200, seeds_paper = 1000;
   // U / U_mf(Wen–Yu) of the steps, strictly decreasing; the first must fluidize the bed, whose U_mf in a
   // narrow column lies above Wen–Yu's (docs/lab-tests.md); 6 × stays at half the seed's terminal speed.
@@ -34,7 +31,7 @@ struct FluidizationConfig {
   double settle_time = 0.2;                         // the first step: the poured seeds fall and fluidize [s]
   double hold_time_quick = 0.1, hold_time_paper = 0.25;  // every later step [s]
   double average_fraction = 0.5;                    // the last share of each step averaged [-]
-  double cell_size = fluidization_min_cell_size;    // gas cells [m]: L / round(L / cell_size)
+  double cell_size = min_coupled_cell_size;    // gas cells [m]: L / round(L / cell_size)
   int plenum_cells = 2;                             // gas layers under the distributor
   int dem_steps_per_coupling = 50;
   // The fixed bed's points have ΔP below this × W/A: nearer W/A a step's bed starts to move (its voidage

@@ -14,6 +14,9 @@ namespace demcal::lab {
 // factor of its DEM parcels (section 2.2: "scaled six times").
 inline constexpr double powder_particle_diameter = 0.212e-3;
 inline constexpr double paper_scaling_factor = 6;
+// Gas cells of a CFD-DEM test no smaller than this [m]: the seed is 2 mm long, and the coupling needs
+// cells at least as large as the bodies it deposits.
+inline constexpr double min_coupled_cell_size = 2.2e-3;
 // The Rayleigh-step fraction every virtual test integrates at (the paper's EDEM runs use 20 %).
 inline constexpr double lab_time_step_fraction = 0.2;
 // Shear modulus ceiling of the "quick" profile [Pa]. Lowering G lengthens the contact and so the

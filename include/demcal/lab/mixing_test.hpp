@@ -13,6 +13,7 @@
 #include "demcal/dem/drag.hpp"
 #include "demcal/lab/coating_pot.hpp"
 #include "demcal/lab/lab_materials.hpp"
+#include "demcal/lab/pot_gas.hpp"
 #include "demcal/lab/virtual_test.hpp"
 
 namespace demcal::lab {
@@ -23,21 +24,18 @@ struct MixingConfig {
   int seeds_quick = 100, seeds_paper = 500;
   int powder_quick = 1000, powder_paper = 5000;  // parcels
   double simulated_time_quick = 0.3, simulated_time_paper = 1.0;  // [s]
-  double cell_size = 5e-3;           // gas grid [m]; cells larger than a seed, as the paper requires
   double bin_diameters = 5;          // bin edge in mean particle diameters (the paper: 5)
   double sample_interval = 0.01;     // [s]
   double final_fraction = 0.4;       // the share of the run, at its end, averaged for the responses
   int dem_steps_per_coupling = 50;  // Δt_c = 50·Δt_DEM ≈ 0.15 ms, far below the parcels' drag relaxation m/K ≈ 0.1 s
   dem::DragCorrelation drag = dem::DragCorrelation::gidaspow;
   dem::ShapeCorrection seed_shape = dem::ShapeCorrection::haider_levenspiel;  // ψ of Table 1's ellipsoid
-  double gas_density = dem::air_density_20c;      // [kg/m³]
-  double gas_viscosity = dem::air_viscosity_20c;  // [Pa·s]
   double powder_diameter = powder_particle_diameter;  // real particle [m]; the parcel is coarse_grain × this
   double coarse_grain = 0;            // 0: the parameter set's scaling_factor
   // Overlap limit of the instability check: parcels blown into the screen at the jet's speed and seeds
   // thrown at 8 m/s overlap more than a settled bed; Hertz stays valid well beyond 10 % of R.
   double max_overlap_fraction = 0.3;
-  double eddy_viscosity = 0;          // constant μ_t [Pa·s]
+  PotGasSettings gas;                 // grid, turbulence, air
   bool progress = true;               // a line on stderr every tenth of each run
 };
 
@@ -58,8 +56,8 @@ private:
 
 // Keys: geometry (path or object, required), inlet_velocities [m/s], seeds_quick, seeds_paper,
 // powder_quick, powder_paper, simulated_time_quick, simulated_time_paper, cell_size, bin_diameters,
-// sample_interval, final_fraction, dem_steps_per_coupling, drag, seed_shape, gas_density, gas_viscosity,
-// powder_diameter_mm, coarse_grain, max_overlap_fraction, eddy_viscosity, progress. The quick profile caps G at lab's quick_shear_modulus.
+// sample_interval, final_fraction, dem_steps_per_coupling, drag, seed_shape, powder_diameter_mm,
+// coarse_grain, max_overlap_fraction, progress, and the gas keys of lab/pot_gas.hpp. The quick profile caps G at lab's quick_shear_modulus.
 void from_json(const nlohmann::json& j, MixingConfig& c);
 
 }  // namespace demcal::lab
