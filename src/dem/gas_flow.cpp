@@ -1,6 +1,5 @@
 #include "demcal/dem/gas_flow.hpp"
 
-#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
@@ -266,6 +265,7 @@ void GasFlow::classify_faces() {
         if (face_type_[a][cell_face(c, a, side)] == FaceType::wall) wall_sides_[c] |= static_cast<unsigned char>(1u << (2 * a + (side > 0)));
   }
   classified_ = true;
+  pressure_solver_.reset();
   if (turbulent()) initialise_turbulence();
 }
 
@@ -544,36 +544,26 @@ void GasFlow::solve_pressure(double dt, bool initial) {
   Eigen::VectorXd guess(count);
   for (std::size_t c = 0; c < n; ++c)
     if (unknown[c] >= 0) guess[unknown[c]] = initial ? 0.0 : pressure_[c];
-  Eigen::VectorXd solution;
-  // Eigen runs CG's sparse products on an OpenMP team; on these grids (10⁴–10⁵ cells) the team's
-  // barriers cost more than the work: a 19k-cell pot step took 0.46 s on 2 shared cores, 0.03 s on
-  // one thread. The solve runs on one thread and restores Eigen's setting after.
+  // Eigen runs sparse products on an OpenMP team; on these grids (10⁴–10⁵ cells) the team's barriers
+  // cost more than the work: a 19k-cell pot step took 0.46 s on 2 shared cores, 0.03 s on one
+  // thread. The solve runs on one thread and restores Eigen's setting after.
   struct OneEigenThread {
     int saved = Eigen::nbThreads();
     OneEigenThread() { Eigen::setNbThreads(1); }
     ~OneEigenThread() { Eigen::setNbThreads(saved); }
   } one_thread;
-  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper, Eigen::IncompleteCholesky<double>> cg;
-  cg.setTolerance(options_.pressure_tolerance);
-  cg.setMaxIterations(options_.pressure_max_iterations);
-  cg.compute(matrix);
-  bool ok = cg.info() == Eigen::Success;
-  if (ok) {
-    solution = cg.solveWithGuess(rhs, guess);
-    ok = cg.info() == Eigen::Success;
-    last_iterations_ = static_cast<int>(cg.iterations());
+  Eigen::VectorXd solution = guess;
+  PressureSolver::Result result =
+      pressure_solver_.solve(matrix, rhs, solution, options_.pressure_tolerance, options_.pressure_max_iterations);
+  if (!result.converged) {  // a stale preconditioner is never the reason to fail: rebuild it and retry
+    pressure_solver_.reset();
+    solution = guess;
+    result = pressure_solver_.solve(matrix, rhs, solution, options_.pressure_tolerance, options_.pressure_max_iterations);
   }
-  if (!ok) {  // incomplete Cholesky can break down: fall back to the diagonal preconditioner
-    Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> jacobi;
-    jacobi.setTolerance(options_.pressure_tolerance);
-    jacobi.setMaxIterations(options_.pressure_max_iterations);
-    jacobi.compute(matrix);
-    solution = jacobi.solveWithGuess(rhs, guess);
-    last_iterations_ = static_cast<int>(jacobi.iterations());
-    if (jacobi.info() != Eigen::Success)
-      throw InstabilityError(fmt::format("gas.pressure: conjugate gradient did not reach the relative residual {} in {} iterations (reached {})",
-                                         options_.pressure_tolerance, options_.pressure_max_iterations, jacobi.error()));
-  }
+  last_iterations_ = result.iterations;
+  if (!result.converged)
+    throw InstabilityError(fmt::format("gas.pressure: conjugate gradient did not reach the relative residual {} in {} iterations (reached {})",
+                                       options_.pressure_tolerance, options_.pressure_max_iterations, result.relative_residual));
   for (std::size_t c = 0; c < n; ++c)
     if (unknown[c] >= 0) pressure_[c] = solution[unknown[c]];
 }

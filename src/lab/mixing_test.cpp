@@ -224,6 +224,7 @@ Responses MixingTest::evaluate(const core::ParameterSet& params, const std::vect
                          {"mean_seed_height_mm", seed_z * 1e3},
                          {"mean_powder_height_mm", powder_z * 1e3},
                          {"gas_steps", gas.steps()},
+                         {"pressure_factorizations", gas.pressure_factorizations()},
                          {"wall_time_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - run_clock).count()},
                          {"time_s", t},
                          {"powder_cv", cv},

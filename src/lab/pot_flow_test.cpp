@@ -123,6 +123,7 @@ Responses PotFlowTest::evaluate(const core::ParameterSet&, const std::vector<dou
   d["gas"] = describe(config_.gas, pot);
   d["gas_cells"] = gas.cell_count();
   d["gas_steps"] = gas.steps();
+  d["pressure_factorizations"] = gas.pressure_factorizations();
   d["simulated_time_s"] = duration;
   d["averaged_over_s"] = chunk * averaged_chunks;
   d["pot"] = pot.name;

@@ -29,8 +29,9 @@
 //   corrector  u^{n+1} = u* − Δt/(ερ + ΔtK) ∇p,
 // so the drag acts on u^{n+1} and a steady state satisfies the momentum equation exactly. All fluxes
 // are face fluxes, so without walls, inlets and outlets Σ ερuV changes only by f and S (periodic box).
-// The pressure equation is symmetric positive definite and solved by Eigen's conjugate gradient with
-// an incomplete-Cholesky preconditioner; with no outlet one cell's pressure is pinned at 0.
+// The pressure equation is symmetric positive definite and solved by conjugate gradient with an
+// incomplete-Cholesky preconditioner reused across steps (pressure_solver.hpp); with no outlet one
+// cell's pressure is pinned at 0.
 // k and ε are cell-centred, advected upwind with the projected face fluxes, diffused explicitly, and
 // their destruction terms are point-implicit, so they stay positive.
 // Stable step: Δt·(Σ_a max|u_a|/Δ + 6ν_eff/(ε_min Δ²)) ≤ CFL (upwind advection + explicit diffusion),
@@ -48,6 +49,7 @@
 #include "demcal/dem/contact_law.hpp"
 #include "demcal/dem/drag.hpp"
 #include "demcal/dem/k_epsilon.hpp"
+#include "demcal/dem/pressure_solver.hpp"
 
 namespace demcal::dem {
 
@@ -164,6 +166,10 @@ public:
   double mean_pressure(int axis, double coordinate) const;
   double pressure_drop(int axis, double from, double to) const { return mean_pressure(axis, from) - mean_pressure(axis, to); }
   int last_pressure_iterations() const { return last_iterations_; }
+  // Incomplete-Cholesky factorizations and pressure solves so far (the factor is reused while the
+  // pressure matrix's diagonal stays within 10 % of its value at the factorization).
+  long pressure_factorizations() const { return pressure_solver_.factorizations(); }
+  long pressure_solves() const { return pressure_solver_.solves(); }
 
 private:
   enum class FaceType : unsigned char { closed, wall, inlet, outlet, free, image };
@@ -226,6 +232,7 @@ private:
   long steps_ = 0;
   double last_dt_ = 0.0;
   int last_iterations_ = 0;
+  PressureSolver pressure_solver_;
   double max_divergence_ = 0.0;
 };
 
