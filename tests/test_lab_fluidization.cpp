@@ -148,7 +148,7 @@ TEST_CASE("fluidization: config keys are checked by name and range") {
   CHECK_THROWS_WITH_AS(make({{"cell_size_mm", 1.5}}), doctest::Contains("fluidization.cell_size_mm"), core::InputError);
   CHECK_THROWS_WITH_AS(make({{"seeds_quick", 10.5}}), doctest::Contains("fluidization.seeds_quick"), core::InputError);
   CHECK_THROWS_WITH_AS(make({{"velocity_fractions", {1.0, 1.5, 0.5}}}), doctest::Contains("decrease"), core::InputError);
-  CHECK_THROWS_WITH_AS(make({{"velocity_fractions", {20, 1, 0.5}}}), doctest::Contains("fluidization.velocity_fractions"), core::InputError);
+  CHECK_THROWS_WITH_AS(make({{"velocity_fractions", {60, 1, 0.5}}}), doctest::Contains("fluidization.velocity_fractions"), core::InputError);
   CHECK_THROWS_WITH_AS(make({{"drag", "ergun"}}), doctest::Contains("fluidization.drag"), core::InputError);
   CHECK_THROWS_WITH_AS(make({{"model_b_drag", 1}}), doctest::Contains("fluidization.model_b_drag"), core::InputError);
   CHECK_THROWS_WITH_AS(make({{"fixed_bed_fraction", 1.5}}), doctest::Contains("fluidization.fixed_bed_fraction"), core::InputError);
@@ -177,15 +177,38 @@ TEST_CASE("fluidization: a small seed bed defluidizes near W/A, and its U_mf ris
   const lab::Responses light = run(1279), heavy = run(4 * 1279);
   for (const auto* r : {&light, &heavy}) {
     const auto& d = r->diagnostics;
-    MESSAGE(fmt::format("rho {}: U_mf {:.3f} m/s = {:.2f} x Wen-Yu, {:.2f} x Ergun at voidage {:.3f}; plateau {:.3f} W/A", d["seed_density_kg_per_m3"].get<double>(),
+    MESSAGE(fmt::format("rho {}: U_mf {:.3f} m/s = {:.2f} x Wen-Yu, {:.2f} x Ergun at voidage {:.3f}; plateau {:.3f} W/A", d["grain_density_kg_per_m3"].get<double>(),
                         r->value("minimum_fluidization_velocity"), d["umf_over_wen_yu"].get<double>(), d["umf_over_ergun"].get<double>(),
                         d["voidage_at_umf"].get<double>(), r->value("plateau_over_weight")));
     // The plateau is the mean of the steps above U_mf; the slugging bed's ΔP swings by tens of % within
     // a step, and 0.03 s of averaging catches part of a cycle: 25 %.
-    CHECK(r->value("plateau_over_weight") == doctest::Approx(1.0).epsilon(0.25));
+    CHECK(std::abs(r->value("plateau_over_weight") - 1.0) < 0.25);
     CHECK(d["umf_over_ergun"].get<double>() > 0.5);
     CHECK(d["umf_over_ergun"].get<double>() < 2.0);
     CHECK(d["curve"].size() == 7);
   }
   CHECK(heavy.value("minimum_fluidization_velocity") > 1.5 * light.value("minimum_fluidization_velocity"));
+}
+
+TEST_CASE("fluidization: a bed of cohesionless powder parcels with coarse-grain drag defluidizes at Ergun's U_mf of the real powder") {
+  // 400 parcels of 6 × 0.212 mm, blown against the screen first (the lattice they are poured on is a
+  // loose stack that would not fluidize), then stepped down. Coarse-grain drag gives a parcel bed the
+  // real bed's drag per volume, so its U_mf is the real powder's: Ergun's at the bed's own voidage
+  // with d = 0.212 mm, within 35 % (this bed: 1.19 ×; the 600-parcel default bed: 1.14 ×). Beds of
+  // 150 and 300 parcels (2.5 and 5 gas cells deep) settled loose and never carried 0.8 W/A.
+  const nlohmann::json config{{"bed", "powder"}, {"powder_quick", 400}, {"velocity_fractions", {40, 10, 6, 4, 2.8, 2, 1.4, 1.0, 0.6, 0.3}},
+                              {"settle_time", 0.1}, {"hold_time_quick", 0.1}, {"progress", false}};
+  core::ParameterSet p = paper_set();
+  for (auto& q : p.parameters)
+    if (q.name == "powder-powder.surface_energy") q.value = 0;
+  const lab::Responses r = lab::make_virtual_test("fluidization", config)->run(p, lab::RunOptions{});
+  const auto& d = r.diagnostics;
+  MESSAGE(fmt::format("powder bed: U_mf {:.4f} m/s = {:.2f} x Wen-Yu, {:.2f} x Ergun at voidage {:.3f}; plateau {:.3f} W/A; {:.1f} s",
+                      r.value("minimum_fluidization_velocity"), d["umf_over_wen_yu"].get<double>(), d["umf_over_ergun"].get<double>(),
+                      d["voidage_at_umf"].get<double>(), r.value("plateau_over_weight"), d["wall_time_s"].get<double>()));
+  CHECK(d["bed"] == "powder");
+  CHECK(d["correlation_diameter_mm"].get<double>() == doctest::Approx(0.212).epsilon(1e-12));
+  CHECK(d["curve"][0]["preparation"].get<bool>());
+  CHECK(std::abs(d["umf_over_ergun"].get<double>() - 1.0) < 0.35);
+  CHECK(std::abs(r.value("plateau_over_weight") - 1.0) < 0.25);
 }
