@@ -26,7 +26,7 @@ for label, name in runs:
           f"({d['umf_over_wen_yu']:.2f} x); Ergun at eps {d['voidage_at_umf']:.3f}, psi {d['sphericity']:.3f}: "
           f"{d['umf_ergun_m_per_s']:.3f} ({d['umf_over_ergun']:.2f} x); plateau {d['plateau_pa']:.1f} Pa over "
           f"{d['plateau_points']} steps vs W/A {d['weight_per_area_pa']:.1f} Pa ({v['plateau_over_weight']:.3f}); "
-          f"line {d['fixed_bed_line_pa']} Pa on {d['fixed_bed_points']} steps; {d['seeds']} seeds, {d['wall_time_s']:.0f} s wall, "
+          f"line {d['fixed_bed_line_pa']} Pa on {d['fixed_bed_points']} steps; {d['grains']} {d['bed']}, {d['wall_time_s']:.0f} s wall, "
           f"{sum(map(float, open(f'{out}/{name}.cpu').read().split())):.0f} CPU s")
     print("| U (m/s) | U / U_mf,WY | dP (Pa) | sd (Pa) | bed voidage | bed height (mm) |\n|---|---|---|---|---|---|")
     with open(f"{out}/{name}.dat", "w") as f:
