@@ -486,7 +486,7 @@ void System::general_row_pass(const ForcePass& c, std::size_t me, double& worst,
       double moment = 0.0;
       add_general_pairs(c, i, f, t, moment, worst, count);
       if (group_of_[i] < 0) {  // a glued bed does not touch the walls it is glued to
-        if (c.nw > 0) add_plane_walls(i, f, t, moment, worst, count);
+        if (c.nw > 0 && near_a_plane_wall(i)) add_plane_walls(i, f, t, moment, worst, count);
         if (c.nm > 0) add_mesh_contacts(i, f, t, moment, worst, count);
       }
       f_[i] = f;

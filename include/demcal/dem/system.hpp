@@ -395,7 +395,7 @@ private:
   // Particle i's contacts with the plane walls, added to its force f [N] and torque t [N·m] (each
   // wall's in turn), with their histories, slots and activity. Not inlined: inlined into the plain
   // kernel's row loop, its general-law body left that loop short of registers (the row's sums went
-  // through the stack); the loop calls it only for rows near_a_plane_wall.
+  // through the stack); the row loops call it only for rows near_a_plane_wall.
   [[gnu::noinline]] void add_plane_walls(std::size_t i, Vec3& f, Vec3& t, double& moment, double& worst, std::size_t& count);
   // Whether add_plane_walls would change anything for particle i: a wall within its reach, or a
   // contact of the step before to end (an inactive wall's slot is zero and its history reset).
