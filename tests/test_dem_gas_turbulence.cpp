@@ -1,5 +1,5 @@
-// The gas solver's k–ε model against fully developed turbulent channel flow (Dean's friction law and
-// the log law), the exact decay of homogeneous turbulence, its wall functions' algebra, and its input
+// The gas solver's k–ε model against fully developed turbulent channel flow (Colebrook's and Dean's
+// friction laws and the log law), the exact decay of homogeneous turbulence, its wall functions' algebra, and its input
 // checks. The laminar limit is the Poiseuille case of test_dem_gas_flow.cpp.
 #include <doctest/doctest.h>
 
@@ -68,6 +68,13 @@ ChannelResult turbulent_channel(double friction_reynolds, int cells_across) {
   return r;
 }
 
+// Colebrook's smooth-pipe friction factor, 1/√f = −2 log₁₀(2.51/(Re √f)), as the Fanning c_f = f/4.
+double colebrook_smooth_fanning(double reynolds) {
+  double x = 8.0;  // 1/√f
+  for (int i = 0; i < 60; ++i) x = -2.0 * std::log10(2.51 * x / reynolds);
+  return 0.25 / (x * x);
+}
+
 }  // namespace
 
 TEST_CASE("k-epsilon: the wall functions give the log law's wall shear in equilibrium, and μ below y* = 11.225") {
@@ -110,16 +117,20 @@ TEST_CASE("k-epsilon: homogeneous turbulence decays as k0 (1 + t/T)^(-1/(C2-1))"
 TEST_CASE("k-epsilon: fully developed channel flow follows Dean's friction law and the log law") {
   // Re_τ 600, 1,200 and 2,400 (Re_m ≈ 2.3·10⁴, 5·10⁴ and 10⁵); the first cell sits at y⁺ = 50–60, in
   // the log layer where wall functions belong. The result is grid-independent (8–20 cells at Re_τ
-  // 600 move c_f by 0.7 %); below Re_m ≈ 3·10⁴ the standard model's c_f falls under Dean's, by 6.4–7.0 %
-  // at Re_m 2.3·10⁴ (experiments/airflow-validation/README.md), so there the bound is 8 %.
+  // 600 move c_f by 0.7 %). Against Colebrook's smooth pipe at the hydraulic diameter 4h it is within
+  // 5 % at all three; against Dean's channel law the standard model falls short below Re_m ≈ 3·10⁴,
+  // by 6.4–7.0 % at Re_m 2.3·10⁴ (docs/airflow.md), so there that bound is 8 %.
   for (auto [re_tau, cells, tolerance] : {std::tuple{600.0, 12, 0.08}, std::tuple{1200.0, 20, 0.05}, std::tuple{2400.0, 20, 0.05}}) {
     const ChannelResult r = turbulent_channel(re_tau, cells);
     const double dean = 0.073 * std::pow(r.bulk_reynolds, -0.25);
     const double blasius = 0.079 * std::pow(2 * r.bulk_reynolds, -0.25);  // a pipe of D_h = 4h
-    MESSAGE(fmt::format("channel Re_tau {}, {} cells: Re_m {:.0f}, c_f {:.5f}, Dean {:.5f} ({:+.1f} %), Blasius at D_h {:.5f} ({:+.1f} %); "
-                        "log law worst {:.1f} % over {} cells; {} steps",
-                        re_tau, cells, r.bulk_reynolds, r.friction, dean, 100 * (r.friction / dean - 1), blasius,
-                        100 * (r.friction / blasius - 1), 100 * r.worst_log_law, r.log_cells, r.steps));
+    const double colebrook = colebrook_smooth_fanning(2 * r.bulk_reynolds);
+    MESSAGE(fmt::format("channel Re_tau {}, {} cells: Re_m {:.0f}, c_f {:.5f}, Dean {:.5f} ({:+.1f} %), at D_h: Colebrook {:.5f} ({:+.1f} %), "
+                        "Blasius {:.5f} ({:+.1f} %); log law worst {:.1f} % over {} cells; {} steps",
+                        re_tau, cells, r.bulk_reynolds, r.friction, dean, 100 * (r.friction / dean - 1), colebrook,
+                        100 * (r.friction / colebrook - 1), blasius, 100 * (r.friction / blasius - 1), 100 * r.worst_log_law,
+                        r.log_cells, r.steps));
+    CHECK(std::abs(r.friction / colebrook - 1) < 0.05);
     CHECK(std::abs(r.friction / dean - 1) < tolerance);
     CHECK(r.log_cells >= 2);
     CHECK(r.worst_log_law < 0.05);
