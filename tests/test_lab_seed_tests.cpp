@@ -132,8 +132,8 @@ TEST_CASE("glued powder bed: rebound, sliding and rolling keep their trends on t
 }
 
 TEST_CASE("seed tests: registry, factors and bad configs name the field") {
-  CHECK(virtual_test_names() == std::vector<std::string>{"rebound", "incline", "rolling", "repose", "suspension", "mixing", "fluidization"});
-  for (const std::string name : {"repose", "mixing"}) {
+  CHECK(virtual_test_names() == std::vector<std::string>{"rebound", "incline", "rolling", "repose", "suspension", "mixing", "fluidization", "pot-flow"});
+  for (const std::string name : {"repose", "mixing", "pot-flow"}) {
     try {
       make_virtual_test(name);
       FAIL("expected an InputError: the test needs its apparatus");
