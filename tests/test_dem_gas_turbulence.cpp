@@ -116,10 +116,9 @@ TEST_CASE("k-epsilon: homogeneous turbulence decays as k0 (1 + t/T)^(-1/(C2-1))"
 
 TEST_CASE("k-epsilon: fully developed channel flow follows Dean's friction law and the log law") {
   // Re_τ 600, 1,200 and 2,400 (Re_m ≈ 2.3·10⁴, 5·10⁴ and 10⁵); the first cell sits at y⁺ = 50–60, in
-  // the log layer where wall functions belong. The result is grid-independent (8–20 cells at Re_τ
-  // 600 move c_f by 0.7 %). Against Colebrook's smooth pipe at the hydraulic diameter 4h it is within
-  // 5 % at all three; against Dean's channel law the standard model falls short below Re_m ≈ 3·10⁴,
-  // by 6.4–7.0 % at Re_m 2.3·10⁴ (docs/airflow.md), so there that bound is 8 %.
+  // the log layer where wall functions belong. Colebrook's smooth pipe at the hydraulic diameter 4h
+  // bounds all three at 5 %; the standard model with wall functions falls short of Dean's channel law
+  // near Re_m 10⁴ (docs/airflow.md), so there that bound is 8 %.
   for (auto [re_tau, cells, tolerance] : {std::tuple{600.0, 12, 0.08}, std::tuple{1200.0, 20, 0.05}, std::tuple{2400.0, 20, 0.05}}) {
     const ChannelResult r = turbulent_channel(re_tau, cells);
     const double dean = 0.073 * std::pow(r.bulk_reynolds, -0.25);

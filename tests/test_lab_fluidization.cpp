@@ -194,8 +194,8 @@ TEST_CASE("fluidization: a bed of cohesionless powder parcels with coarse-grain 
   // 400 parcels of 6 × 0.212 mm, blown against the screen first (the lattice they are poured on is a
   // loose stack that would not fluidize), then stepped down. Coarse-grain drag gives a parcel bed the
   // real bed's drag per volume, so its U_mf is the real powder's: Ergun's at the bed's own voidage
-  // with d = 0.212 mm, within 35 % (this bed: 1.19 ×; the 600-parcel default bed: 1.14 ×). Beds of
-  // 150 and 300 parcels (2.5 and 5 gas cells deep) settled loose and never carried 0.8 W/A.
+  // with d = 0.212 mm, within 35 %. A bed only a few gas cells deep settles loose and does not carry
+  // its weight, hence 400 parcels.
   const nlohmann::json config{{"bed", "powder"}, {"powder_quick", 400}, {"velocity_fractions", {40, 10, 6, 4, 2.8, 2, 1.4, 1.0, 0.6, 0.3}},
                               {"settle_time", 0.1}, {"hold_time_quick", 0.1}, {"progress", false}};
   core::ParameterSet p = paper_set();

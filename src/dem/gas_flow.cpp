@@ -544,9 +544,8 @@ void GasFlow::solve_pressure(double dt, bool initial) {
   Eigen::VectorXd guess(count);
   for (std::size_t c = 0; c < n; ++c)
     if (unknown[c] >= 0) guess[unknown[c]] = initial ? 0.0 : pressure_[c];
-  // Eigen runs sparse products on an OpenMP team; on these grids (10⁴–10⁵ cells) the team's barriers
-  // cost more than the work: a 19k-cell pot step took 0.46 s on 2 shared cores, 0.03 s on one
-  // thread. The solve runs on one thread and restores Eigen's setting after.
+  // Eigen runs sparse products on an OpenMP team, whose barriers cost more than the work on these
+  // grids (10⁴–10⁵ cells): the solve runs on one thread and restores Eigen's setting after.
   struct OneEigenThread {
     int saved = Eigen::nbThreads();
     OneEigenThread() { Eigen::setNbThreads(1); }

@@ -368,8 +368,8 @@ void from_json(const json& j, FluidizationConfig& c) {
                             {"plenum_cells", &plenum, 1, 20, 1, true},
                             {"dem_steps_per_coupling", &n_couple, 1, 10000, 1, true},
                             {"fixed_bed_fraction", &c.fixed_bed_fraction, 0.1, 0.99, 1},
-                            {"gas_density", &c.gas_density, 1e-3, 1e4, 1},
-                            {"gas_viscosity", &c.gas_viscosity, 1e-7, 1, 1},
+                            {"gas_density", &c.gas_density, dem::min_gas_density, dem::max_gas_density, 1},
+                            {"gas_viscosity", &c.gas_viscosity, dem::min_gas_viscosity, dem::max_gas_viscosity, 1},
                             {"max_overlap_fraction", &c.max_overlap_fraction, 0.01, 0.5, 1}});
   c.seeds_quick = static_cast<int>(seeds_quick);
   c.seeds_paper = static_cast<int>(seeds_paper);

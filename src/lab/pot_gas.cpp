@@ -64,8 +64,8 @@ void read_pot_gas_keys(const json& j, json& rest, const std::string& what, PotGa
                             {"inlet_turbulence_intensity", &t.inlet_intensity, 1e-4, 1, 1},
                             {"inlet_length_scale_mm", &s.inlet_length_scale, 0, 1e3, 1e-3},
                             {"eddy_viscosity", &s.options.eddy_viscosity, 0, 10, 1},
-                            {"gas_density", &s.options.density, 1e-3, 1e4, 1},
-                            {"gas_viscosity", &s.options.viscosity, 1e-7, 1, 1}});
+                            {"gas_density", &s.options.density, dem::min_gas_density, dem::max_gas_density, 1},
+                            {"gas_viscosity", &s.options.viscosity, dem::min_gas_viscosity, dem::max_gas_viscosity, 1}});
   if (t.model == dem::GasTurbulence::k_epsilon && s.options.eddy_viscosity != 0)
     throw core::InputError(what + ".eddy_viscosity", "must be 0 with \"turbulence\": \"k-epsilon\" (μ_t comes from k and ε)");
 }

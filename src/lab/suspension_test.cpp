@@ -203,8 +203,8 @@ void from_json(const json& j, SuspensionConfig& c) {
   }
   core::read_number_fields(numbers, "suspension", {{"powder_diameter_mm", &c.powder_diameter, 1e-3, 10, 1e-3},
                                                    {"coarse_grain", &c.coarse_grain, 1, 100, 1},
-                                                   {"gas_density", &c.gas_density, 1e-3, 1e4, 1},
-                                                   {"gas_viscosity", &c.gas_viscosity, 1e-7, 1, 1},
+                                                   {"gas_density", &c.gas_density, dem::min_gas_density, dem::max_gas_density, 1},
+                                                   {"gas_viscosity", &c.gas_viscosity, dem::min_gas_viscosity, dem::max_gas_viscosity, 1},
                                                    {"time_step", &c.time_step, 1e-6, 1e-2, 1}});
 }
 

@@ -20,6 +20,9 @@ namespace demcal::dem {
 // Air at 20 °C and 1 atm.
 inline constexpr double air_density_20c = 1.205;      // [kg/m³]
 inline constexpr double air_viscosity_20c = 1.81e-5;  // [Pa·s]
+// What a test's config may set a gas's density [kg/m³] and viscosity [Pa·s] to.
+inline constexpr double min_gas_density = 1e-3, max_gas_density = 1e4;
+inline constexpr double min_gas_viscosity = 1e-7, max_gas_viscosity = 1;
 
 namespace drag {
 inline constexpr double stokes_allen_reynolds = 5.76;   // (24/10)²

@@ -166,8 +166,8 @@ public:
   double mean_pressure(int axis, double coordinate) const;
   double pressure_drop(int axis, double from, double to) const { return mean_pressure(axis, from) - mean_pressure(axis, to); }
   int last_pressure_iterations() const { return last_iterations_; }
-  // Incomplete-Cholesky factorizations and pressure solves so far (the factor is reused while the
-  // pressure matrix's diagonal stays within 10 % of its value at the factorization).
+  // Incomplete-Cholesky factorizations and pressure solves so far (pressure_solver.hpp says when a
+  // factor is reused).
   long pressure_factorizations() const { return pressure_solver_.factorizations(); }
   long pressure_solves() const { return pressure_solver_.solves(); }
 
