@@ -193,6 +193,14 @@ TEST_CASE("curve fits: exact recovery, R^2, inversion inside the range") {
   CHECK_THROWS_AS(stats::fit_curve(x - Eigen::VectorXd::Constant(6, 1.0), y, stats::CurveForm::power),
                   core::InputError);
   CHECK_THROWS_AS(stats::parse_curve_form("spline", "--form"), core::InputError);
+  // The same rule before any response exists, naming the caller's field: a sweep checks its --values
+  // against its --form before it runs (three values cannot take a quadratic, 0 cannot take ln x).
+  CHECK_THROWS_WITH_AS(stats::require_fittable_x({0, 0.001, 0.002}, stats::CurveForm::polynomial2, "--values"),
+                       doctest::Contains("at least 4 distinct x values"), core::InputError);
+  CHECK_THROWS_WITH_AS(stats::require_fittable_x({0, 0.001, 0.002}, stats::CurveForm::logarithmic, "--values"),
+                       doctest::Contains("x > 0"), core::InputError);
+  CHECK_NOTHROW(stats::require_fittable_x({0, 0.001, 0.002}, stats::CurveForm::polynomial1, "--values"));
+  CHECK_NOTHROW(stats::require_fittable_x({1, 2, 2, 3, 4}, stats::CurveForm::polynomial2, "--values"));
 }
 
 TEST_CASE("a curve's equation prints the round-off of a zero coefficient as 0") {

@@ -235,6 +235,7 @@ void add_sweep_command(CLI::App& app) {
     if (!ref.empty() && ref.size() != xs.size())
       throw core::InputError("--reference", fmt::format("has {} values; needs one per --values entry ({})", ref.size(), xs.size()));
     const stats::CurveForm form = stats::parse_curve_form(a->form, "--form");
+    stats::require_fittable_x(xs, form, "--values");
     const std::string response = test->responses().front();
     Eigen::VectorXd x(static_cast<Eigen::Index>(xs.size())), y(x.size());
     DisplayUnit unit{"", 1};

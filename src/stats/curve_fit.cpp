@@ -127,26 +127,32 @@ std::string CurveFit::equation(int digits) const {
   }
 }
 
-CurveFit fit_curve(const Eigen::VectorXd& x, const Eigen::VectorXd& y, CurveForm form) {
-  if (x.size() != y.size())
-    throw InputError("curve data", fmt::format("{} x values but {} y values", x.size(), y.size()));
-  if (!x.allFinite() || !y.allFinite())
-    throw InputError("curve data", "all x and y values must be finite numbers");
-  const std::set<double> distinct(x.data(), x.data() + x.size());
+void require_fittable_x(const std::vector<double>& x, CurveForm form, const std::string& field) {
+  if (!std::all_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); }))
+    throw InputError(field, "all x and y values must be finite numbers");
+  const std::set<double> distinct(x.begin(), x.end());
   const int d = polynomial_degree(form);
   const int needed = d > 0 ? d + 2 : 3;
   if (static_cast<int>(distinct.size()) < needed)
-    throw InputError("curve data", fmt::format("a {} fit needs at least {} distinct x values "
-                                               "(one more than its coefficients), got {}",
-                                               to_string(form), needed, distinct.size()));
+    throw InputError(field, fmt::format("a {} fit needs at least {} distinct x values "
+                                        "(one more than its coefficients), got {}",
+                                        to_string(form), needed, distinct.size()));
+  const bool log_x = form == CurveForm::power || form == CurveForm::logarithmic;
+  if (log_x && *distinct.begin() <= 0) throw InputError(field, fmt::format("a {} fit needs x > 0", to_string(form)));
+}
+
+CurveFit fit_curve(const Eigen::VectorXd& x, const Eigen::VectorXd& y, CurveForm form) {
+  if (x.size() != y.size())
+    throw InputError("curve data", fmt::format("{} x values but {} y values", x.size(), y.size()));
+  if (!y.allFinite()) throw InputError("curve data", "all x and y values must be finite numbers");
+  require_fittable_x(std::vector<double>(x.data(), x.data() + x.size()), form, "curve data");
+  const int d = polynomial_degree(form);
   CurveFit c;
   c.form = form;
   c.x_min = x.minCoeff();
   c.x_max = x.maxCoeff();
   const bool log_x = form == CurveForm::power || form == CurveForm::logarithmic;
   const bool log_y = form == CurveForm::power || form == CurveForm::exponential;
-  if (log_x && c.x_min <= 0)
-    throw InputError("curve data", fmt::format("a {} fit needs x > 0", to_string(form)));
   if (log_y && y.minCoeff() <= 0)
     throw InputError("curve data", fmt::format("a {} fit needs y > 0", to_string(form)));
 

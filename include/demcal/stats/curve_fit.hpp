@@ -35,6 +35,11 @@ struct CurveFit {
   std::string equation(int significant_digits = 4) const;  // "y = 1.2 + 3.4x - 5.6x^2"
 };
 
+// The x values a fit of this form needs, checked before any response is made: InputError naming
+// `field` for too few distinct values (d+2 for degree d, 3 for the two-parameter forms), a non-finite
+// value, or x ≤ 0 where the form takes ln x.
+void require_fittable_x(const std::vector<double>& x, CurveForm form, const std::string& field);
+
 // Throws InputError for mismatched sizes, too few distinct points (d+2 for degree d, 3 for the
 // two-parameter forms), non-finite values, or x/y ≤ 0 where a logarithm needs them.
 CurveFit fit_curve(const Eigen::VectorXd& x, const Eigen::VectorXd& y, CurveForm form);
