@@ -1,6 +1,8 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <Eigen/Geometry>
 #include <fmt/format.h>
 
 #include "demcal/calib/paper_calibration.hpp"
@@ -47,6 +49,40 @@ TEST_CASE("rebound height rises with seed-powder restitution, the same seed repe
   CHECK(low > 0);
   CHECK(test.run(with("seed-powder.restitution", 0.1), quick()).value("rebound_height") == low);
   CHECK(test.run(with("seed-powder.restitution", 0.1), quick(2)).value("rebound_height") != low);
+}
+
+TEST_CASE("rebound release pose: every drop's shortest axis within the tilt cap, and a flat drop is blind to its yaw") {
+  // The body's z axis (its shortest, vertical when lying flat) is turned to R·e_z; its angle from the
+  // vertical must stay within tilt_max_deg, and the tilts spread over the cap (cos θ uniform).
+  ReboundConfig capped;
+  capped.drop_height = 0.05;
+  capped.orientations_quick = 8;
+  capped.tilt_max = 40 * degree;
+  const Responses r = ReboundTest(capped).run(paper_set(), quick());
+  double largest = 0, smallest = 180;
+  for (const auto& run : r.diagnostics["runs"]) {
+    const auto& q = run["orientation_wxyz"];
+    const Eigen::Quaterniond rot(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
+    const double tilt = std::acos(std::clamp((rot * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0)) / degree;
+    largest = std::max(largest, tilt), smallest = std::min(smallest, tilt);
+  }
+  MESSAGE(fmt::format("tilt cap 40 deg, 8 drops: tilts {:.1f}..{:.1f} deg", smallest, largest));
+  CHECK(largest <= 40.0 + 1e-9);
+  CHECK(largest - smallest > 10.0);
+  CHECK(r.diagnostics["tilt_max_deg"].get<double>() == doctest::Approx(40));
+  // Dropped flat (tilt 0) the drops differ only in yaw about the vertical, which the plane wall
+  // cannot see: their rebound heights agree to round-off, where uniform poses scatter by millimetres.
+  ReboundConfig flat = capped;
+  flat.tilt_max = 0.0;
+  const Responses f = ReboundTest(flat).run(paper_set(), quick());
+  double lo = INFINITY, hi = -INFINITY;
+  for (const auto& run : f.diagnostics["runs"]) {
+    lo = std::min(lo, run["rebound_height_m"].get<double>());
+    hi = std::max(hi, run["rebound_height_m"].get<double>());
+  }
+  MESSAGE(fmt::format("dropped flat from 50 mm, 8 yaws: rebound {:.4f}..{:.4f} mm", lo * 1e3, hi * 1e3));
+  CHECK(lo > 0);
+  CHECK(hi - lo < 1e-6 * hi + 1e-9);
 }
 
 TEST_CASE("sliding angle rises with seed-powder static friction and sits near atan(mu_s) for a flat seed") {
@@ -162,7 +198,8 @@ TEST_CASE("seed tests: registry, factors and bad configs name the field") {
   for (const auto& [config, field] : std::vector<std::pair<nlohmann::json, std::string>>{
            {{{"plate", "carpet"}}, "rebound.plate"},
            {{{"plate", "bed"}, {"bed_diameter", 1.0}}, "rebound.bed_diameter"},
-           {{{"bed_margin", -1}}, "rebound.bed_margin"}}) {
+           {{{"bed_margin", -1}}, "rebound.bed_margin"},
+           {{{"tilt_max_deg", 200}}, "rebound.tilt_max_deg"}}) {
     try {
       make_virtual_test("rebound", config);
       FAIL("expected an InputError for " << config.dump());

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
+#include <limits>
+#include <numbers>
 
 #include "demcal/core/error.hpp"
 #include "demcal/core/json_field.hpp"
@@ -71,6 +73,20 @@ Eigen::Quaterniond random_orientation(std::uint64_t seed, int k) {
   double c[4];
   for (int a = 0; a < 4; ++a) c[a] = standard_normal(seed * 1000003ULL + static_cast<std::uint64_t>(k) * 4 + a);
   return Eigen::Quaterniond(c[0], c[1], c[2], c[3]).normalized();
+}
+
+// A pose on the tilt cap (ReboundConfig::tilt_max): the flat-lying seed (identity: its shortest
+// axis vertical) turned by a uniform yaw about that axis, then tilted so that the axis points to
+// a direction uniform on the spherical cap of half-angle tilt_max about the vertical.
+Eigen::Quaterniond capped_orientation(std::uint64_t seed, int k, double tilt_max) {
+  auto uniform = [&](int a) {
+    return 0.5 * std::erfc(-standard_normal(seed * 2000003ULL + static_cast<std::uint64_t>(k) * 3 + a) / std::numbers::sqrt2);
+  };
+  const double cos_t = 1.0 - uniform(0) * (1.0 - std::cos(tilt_max));
+  const double sin_t = std::sqrt(std::max(0.0, 1.0 - cos_t * cos_t));
+  const double phi = 2 * std::numbers::pi * uniform(1), yaw = 2 * std::numbers::pi * uniform(2);
+  const Vec3 axis(sin_t * std::cos(phi), sin_t * std::sin(phi), cos_t);
+  return Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), axis) * Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Vec3::UnitZ()));
 }
 
 // Hertz contact duration of body 0's smallest sphere landing on a flat plate at `speed` with the body's
@@ -183,6 +199,7 @@ ReboundTest::ReboundTest(ReboundConfig c) : config_(c) {
   core::require_in_range("rebound.orientations_paper", static_cast<long long>(c.orientations_paper), 1, 1000);
   core::require_in_range("rebound.sample_interval", c.sample_interval, 1e-6, 1e-2);
   core::require_in_range("rebound.impact_steps", c.impact_steps, 5, 1000);
+  if (c.tilt_max) core::require_in_range("rebound.tilt_max_deg", *c.tilt_max / degree, 0, 180);
   validate(c.plate, "rebound");
 }
 
@@ -218,7 +235,7 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
       bed_spheres = bed.size();
     }
     dem::ClumpSpec c;
-    c.orientation = random_orientation(o.seed, k);
+    c.orientation = config_.tilt_max ? capped_orientation(o.seed, k, *config_.tilt_max) : random_orientation(o.seed, k);
     c.material = seed_material;
     std::size_t body_index = 0;
     if (sphere) {
@@ -306,6 +323,7 @@ Responses ReboundTest::evaluate(const core::ParameterSet& params, const std::vec
   out.diagnostics["drop_height_m"] = config_.drop_height;
   out.diagnostics["rest_height_m"] = rest_z;
   out.diagnostics["orientations"] = n;
+  out.diagnostics["tilt_max_deg"] = config_.tilt_max ? json(*config_.tilt_max / degree) : json("uniform");
   out.diagnostics["sd_m"] = n > 1 ? std::sqrt(ss / (n - 1)) : 0.0;
   out.diagnostics["runs"] = runs;
   out.diagnostics["body"] = sphere ? "sphere of the seed's volume" : "seed clump";
@@ -549,6 +567,7 @@ json take_plate_keys(const json& j, const std::string& test, PowderPlate& p) {
 
 void from_json(const json& j, ReboundConfig& c) {
   double quick = c.orientations_quick, paper = c.orientations_paper;
+  double tilt_max = std::numeric_limits<double>::quiet_NaN();  // stays NaN unless the key is given
   json numbers = take_plate_keys(j, "rebound", c.plate);
   if (j.is_object() && j.contains("body")) {
     const json& b = j["body"];
@@ -561,9 +580,11 @@ void from_json(const json& j, ReboundConfig& c) {
                              {"orientations_quick", &quick, 1, 1000, 1, true},
                              {"orientations_paper", &paper, 1, 1000, 1, true},
                              {"sample_interval", &c.sample_interval, 1e-6, 1e-2, 1},
-                             {"impact_steps", &c.impact_steps, 5, 1000, 1}});
+                             {"impact_steps", &c.impact_steps, 5, 1000, 1},
+                             {"tilt_max_deg", &tilt_max, 0, 180, degree}});
   c.orientations_quick = static_cast<int>(quick);
   c.orientations_paper = static_cast<int>(paper);
+  if (!std::isnan(tilt_max)) c.tilt_max = tilt_max;
 }
 
 void from_json(const json& j, InclineConfig& c) {

@@ -4,6 +4,7 @@
 #pragma once
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,10 @@ struct ReboundConfig {
   double drop_height = 0.150;  // lowest point of the seed above the plate at release, m (assumption:
                                // the paper does not state it; y ≈ e²·H, so e scales as H^(−1/2))
   int orientations_quick = 4, orientations_paper = 10;  // random initial orientations averaged
+  // Release pose (a protocol the paper leaves unstated): unset, a uniformly random orientation; set,
+  // the seed lying flat, its shortest axis tilted from the vertical by θ with cos θ uniform on
+  // [cos tilt_max, 1], in a random direction, at a random yaw (0: dropped flat; π: uniform again), rad.
+  std::optional<double> tilt_max;
   double sample_interval = 2e-4;                        // s
   double impact_steps = 200;  // steps per Hertz contact at the landing speed (near the plate only)
   PowderPlate plate;
