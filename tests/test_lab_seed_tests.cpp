@@ -53,7 +53,7 @@ TEST_CASE("rebound height rises with seed-powder restitution, the same seed repe
 
 TEST_CASE("rebound release pose: every drop's shortest axis within the tilt cap, and a flat drop is blind to its yaw") {
   // The body's z axis (its shortest, vertical when lying flat) is turned to R·e_z; its angle from the
-  // vertical must stay within tilt_max_deg, and the tilts spread over the cap (cos θ uniform).
+  // vertical must stay within tilt_max_deg, and the drops' tilts must spread over the cap.
   ReboundConfig capped;
   capped.drop_height = 0.05;
   capped.orientations_quick = 8;

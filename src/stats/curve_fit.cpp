@@ -129,7 +129,7 @@ std::string CurveFit::equation(int digits) const {
 
 void require_fittable_x(const std::vector<double>& x, CurveForm form, const std::string& field) {
   if (!std::all_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); }))
-    throw InputError(field, "all x and y values must be finite numbers");
+    throw InputError(field, "every x value must be a finite number");
   const std::set<double> distinct(x.begin(), x.end());
   const int d = polynomial_degree(form);
   const int needed = d > 0 ? d + 2 : 3;
@@ -144,7 +144,7 @@ void require_fittable_x(const std::vector<double>& x, CurveForm form, const std:
 CurveFit fit_curve(const Eigen::VectorXd& x, const Eigen::VectorXd& y, CurveForm form) {
   if (x.size() != y.size())
     throw InputError("curve data", fmt::format("{} x values but {} y values", x.size(), y.size()));
-  if (!y.allFinite()) throw InputError("curve data", "all x and y values must be finite numbers");
+  if (!y.allFinite()) throw InputError("curve data", "every y value must be a finite number");
   require_fittable_x(std::vector<double>(x.data(), x.data() + x.size()), form, "curve data");
   const int d = polynomial_degree(form);
   CurveFit c;
