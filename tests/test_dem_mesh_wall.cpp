@@ -131,3 +131,59 @@ TEST_CASE("a moving mesh carries a resting sphere, and a particle inside a mesh 
   CHECK_THROWS_AS(bad.check_no_overlaps(), demcal::core::InputError);
   CHECK_THROWS_AS(bad.add_mesh(MeshWall{TriangleMesh{}, 0}), demcal::core::InputError);
 }
+
+TEST_CASE("a mesh that moves up to a sphere resting in mid-air far above it lifts it") {
+  // The sphere does not move (no gravity), so no build follows from its drift: the mesh must still
+  // find it once the mesh has come within reach, although the last build saw it far from every triangle.
+  PairParams p;
+  p.restitution = 0.3;
+  System s = make(p);
+  const std::size_t k = s.add_mesh(MeshWall{flat_square(0.01, 4), 0});
+  SphereSpec sp;
+  sp.radius = R;
+  sp.position = Vec3(0.001, 0.002, 6 * R);
+  s.add_sphere(sp);
+  s.set_gravity(Vec3::Zero());
+  s.set_time_step(0.2 * s.rayleigh_time());
+  s.run(10);
+  CHECK(s.contact_count() == 0);
+  s.set_mesh_motion(k, Vec3(0, 0, 0.2), Vec3::Zero(), Vec3::Zero());
+  s.run(static_cast<long>(0.05 / s.time_step()));  // 10 mm of travel: the plate passes z = 5 R
+  MESSAGE(fmt::format("sphere after the plate's rise: z {:.4g} m, vz {:.4f} m/s", s.position(0).z(), s.velocity(0).z()));
+  CHECK(s.velocity(0).z() > 0.2);      // struck by the plate (a rebound off a plate at 0.2 m/s)
+  CHECK(s.position(0).z() > 6 * R);
+}
+
+TEST_CASE("a sphere dropped from far above a static mesh lands on it as on a plane wall") {
+  // From eight heights a fraction of the skin apart, so that the last build before the impact finds the
+  // sphere at every distance within its last half-skin of travel.
+  auto land = [](bool on_mesh, double height) {
+    PairParams p;
+    p.restitution = 0.5;
+    p.static_friction = 0.3;
+    System s = make(p);
+    if (on_mesh) s.add_mesh(MeshWall{flat_square(0.01, 4), 0});
+    else s.add_wall(PlaneWall{Vec3::Zero(), Vec3::UnitZ(), 0});
+    SphereSpec sp;
+    sp.radius = R;
+    sp.position = Vec3(0.0013, 0.0021, height);  // over a face: many builds on the way down
+    s.add_sphere(sp);
+    s.set_time_step(0.2 * s.rayleigh_time());
+    double first_contact = -1;
+    for (long n = 0; n < static_cast<long>(0.06 / s.time_step()) || (first_contact < 0 && n < 10'000'000); ++n) {
+      s.step();
+      if (first_contact < 0 && s.contact_count() > 0) first_contact = s.time();
+    }
+    return std::pair{first_contact, s.position(0).z()};
+  };
+  for (int k = 0; k < 8; ++k) {
+    const double height = (5 + 0.0127 * k) * R;
+    const auto [t_mesh, z_mesh] = land(true, height);
+    const auto [t_wall, z_wall] = land(false, height);
+    INFO(fmt::format("from {:.5g} m: first contact mesh {:.6g} s, wall {:.6g} s; height at the end {:.6g} / {:.6g} m",
+                     height, t_mesh, t_wall, z_mesh, z_wall));
+    CHECK(t_mesh > 0);
+    CHECK(t_mesh == doctest::Approx(t_wall).epsilon(1e-9));
+    CHECK(z_mesh == doctest::Approx(z_wall).epsilon(1e-6));
+  }
+}

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "demcal/core/error.hpp"
+#include "demcal/dem/mesh_shapes.hpp"
 #include "demcal/dem/triangle_mesh.hpp"
 
 using namespace demcal::dem;
@@ -111,4 +112,37 @@ TEST_CASE("a sphere in a concave corner touches both faces, rigid motion moves t
   m.translate(Vector3d(0, 0, 0.02));
   CHECK(m.sphere_contacts(p, 0.1)[0].distance < 0.05 * std::cos(M_PI / 6));
   CHECK_THROWS_AS(m.rotate(Vector3d::Zero(), Vector3d::Zero(), 1.0), demcal::core::InputError);
+}
+
+TEST_CASE("any_within agrees with the distance to the nearest triangle, with and without the grid") {
+  // A cylinder's side (the repose test's pedestal), queried on a lattice of points inside, outside and
+  // around its rim; the nearest distance is computed here over every triangle.
+  const TriangleMesh raw = frustum_mesh(0.05, 0.05, -0.01, 0.0, 96);
+  TriangleMesh gridded = raw;
+  gridded.prepare(0.002);
+  auto nearest = [&](const Vector3d& p) {
+    double best = INFINITY;
+    for (std::size_t t = 0; t < raw.triangle_count(); ++t) {
+      const auto tr = raw.triangle(t);
+      best = std::min(best, (p - closest_point_on_triangle(p, tr[0], tr[1], tr[2]).point).norm());
+    }
+    return best;
+  };
+  int near = 0, far = 0, wrong_raw = 0, wrong_grid = 0;
+  for (double x = -0.056; x <= 0.056; x += 0.0035)
+    for (double y = -0.003; y <= 0.003; y += 0.0015)
+      for (double z = -0.013; z <= 0.004; z += 0.0017) {
+        const Vector3d p(x, y, z);
+        const double d = nearest(p);
+        for (double q : {0.0005, 0.0015, 0.002, 0.01}) {
+          const bool expect = d < q;
+          wrong_raw += raw.any_within(p, q) != expect;      // every triangle
+          wrong_grid += gridded.any_within(p, q) != expect;  // the grid (q ≤ its cell), all triangles beyond
+          (expect ? near : far) += 1;
+        }
+      }
+  CHECK(wrong_raw == 0);
+  CHECK(wrong_grid == 0);
+  CHECK(near > 50);
+  CHECK(far > 50);
 }

@@ -79,6 +79,7 @@ std::size_t System::add_sphere(const SphereSpec& s) {
   wall_slot_.resize(x_.size() * walls_.size(), Vec3::Zero());
   wall_active_.resize(x_.size() * walls_.size(), 0);
   list_valid_ = false;
+  mesh_near_valid_ = false;
   forces_valid_ = false;
   return x_.size() - 1;
 }
@@ -230,6 +231,7 @@ std::size_t System::add_mesh(MeshWall m) {
   // Re-lay the per-(particle, mesh) force slots for the new mesh count.
   mesh_slot_.assign(x_.size() * meshes_.size(), Vec3::Zero());
   mesh_reach_ = -1.0;
+  mesh_near_valid_ = false;
   forces_valid_ = false;
   return meshes_.size() - 1;
 }
@@ -244,8 +246,10 @@ void System::prepare_meshes() {
   for (double r : radius_) rmax = std::max(rmax, r);
   const double reach = rmax + table_.max_jkr_gap_coefficient() * std::cbrt(std::max(rmax, 0.0)) + 1e-12;
   mesh_reach_ = reach;
+  // Cells wide enough for the build's query (reach + skin, mark_particles_near_meshes) to use the grid.
+  mesh_grid_skin_ = skin_;
   for (std::size_t k = 0; k < meshes_.size(); ++k) {
-    meshes_[k].mesh.prepare(reach);
+    meshes_[k].mesh.prepare(reach + skin_);
     Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
     for (const Vec3& v : meshes_[k].mesh.vertices()) {
       lo = lo.cwiseMin(v);

@@ -124,6 +124,14 @@ FlatKickArrays System::flat_kick_arrays() {
   return false;
 }
 
+[[gnu::always_inline]] inline bool System::near_a_mesh(std::size_t i) const {
+  const std::size_t nm = meshes_.size();
+  if (!mesh_near_valid_) return nm > 0;
+  for (std::size_t k = 0; k < nm; ++k)
+    if (mesh_near_[i * nm + k]) return true;
+  return false;
+}
+
 ContactInput System::wall_contact_input(std::size_t i, const Vec3& normal, double overlap, const Vec3& v_wall,
                                         double jkr_length) const {
   ContactInput in;
@@ -195,13 +203,17 @@ ContactHistory System::carried_mesh_history(const std::vector<MeshContactState>&
 
 void System::add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& moment, double& worst,
                                std::size_t& count) {
+  // The plain kernel's rows call this on every row, without testing first: their loop is kept short of
+  // extra work for its registers (docs/dem-kernel.md); the general law's rows test near_a_mesh before.
+  if (!near_a_mesh(i)) return;
   const std::size_t nm = meshes_.size();
   const double ri = radius_[i];
   for (std::size_t k = 0; k < nm; ++k) {
     Vec3& slot = mesh_slot_[i * nm + k];
     slot.setZero();
     const auto& box = mesh_box_[k];
-    const bool near = (x_[i].array() >= box.first.array()).all() && (x_[i].array() <= box.second.array()).all();
+    const bool near = (!mesh_near_valid_ || mesh_near_[i * nm + k]) &&
+                      (x_[i].array() >= box.first.array()).all() && (x_[i].array() <= box.second.array()).all();
     auto& hist = mesh_hist_[i];
     if (!near) {
       if (!hist.empty())
@@ -487,7 +499,7 @@ void System::general_row_pass(const ForcePass& c, std::size_t me, double& worst,
       add_general_pairs(c, i, f, t, moment, worst, count);
       if (group_of_[i] < 0) {  // a glued bed does not touch the walls it is glued to
         if (c.nw > 0 && near_a_plane_wall(i)) add_plane_walls(i, f, t, moment, worst, count);
-        if (c.nm > 0) add_mesh_contacts(i, f, t, moment, worst, count);
+        if (c.nm > 0 && near_a_mesh(i)) add_mesh_contacts(i, f, t, moment, worst, count);
       }
       f_[i] = f;
       t_[i] = t;

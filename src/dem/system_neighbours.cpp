@@ -203,7 +203,29 @@ void System::rebuild_neighbours() {
     for (std::size_t i = 0; i < n; ++i) radius_inv_mass_[2 * i] = radius_[i], radius_inv_mass_[2 * i + 1] = inv_mass_[i];
   }
   x_build_ = x_;
+  mark_particles_near_meshes();
   list_valid_ = true;
+}
+
+void System::mark_particles_near_meshes() {
+  const std::size_t n = x_.size(), nm = meshes_.size();
+  mesh_near_valid_ = false;
+  if (nm == 0) return;
+  if (mesh_grid_skin_ < skin_) mesh_reach_ = -1.0;  // the grid's cells must hold reach + skin
+  prepare_wall_and_mesh_contacts();
+  mesh_near_.assign(n * nm, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t k = 0; k < nm; ++k) {
+      const std::size_t s = i * nm + k;
+      const double reach = radius_[i] - jkr::scaled_gap_min * mesh_jkr_len_[s] + skin_;
+      mesh_near_[s] = meshes_[k].mesh.any_within(x_[i], reach);
+      // A particle this far had no contact at the last step; clear what would otherwise go stale.
+      if (!mesh_near_[s]) {
+        if (!mesh_hist_[i].empty()) std::erase_if(mesh_hist_[i], [&](const MeshContactState& c) { return c.mesh == k; });
+        mesh_slot_[s].setZero();
+      }
+    }
+  mesh_near_valid_ = true;
 }
 
 // Into the periodic box: a free sphere by its centre, a clump by its centre of mass with all its

@@ -267,6 +267,7 @@ void System::move_walls(double dt) {
     m.mesh.translate(dt * m.velocity);
     m.pivot += dt * m.velocity;
     mesh_reach_ = -1.0;  // grids and boxes follow the mesh
+    mesh_near_valid_ = false;
   }
 }
 

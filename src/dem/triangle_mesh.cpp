@@ -219,6 +219,30 @@ void TriangleMesh::prepare(double reach) {
   grid_valid_ = true;
 }
 
+bool TriangleMesh::any_within(const Vector3d& centre, double distance) const {
+  auto near = [&](int t) {
+    const auto& f = faces_[t];
+    const ClosestPoint cp = closest_point_on_triangle(centre, vertices_[f[0]], vertices_[f[1]], vertices_[f[2]]);
+    return (centre - cp.point).squaredNorm() < distance * distance;
+  };
+  if (!(grid_valid_ && distance <= cell_)) {
+    for (std::size_t t = 0; t < faces_.size(); ++t)
+      if (near(static_cast<int>(t))) return true;
+    return false;
+  }
+  std::array<int, 3> a{}, b{};
+  for (int k = 0; k < 3; ++k) {
+    a[k] = std::clamp(static_cast<int>(std::floor((centre[k] - distance - grid_origin_[k]) / cell_)), 0, grid_dims_[k] - 1);
+    b[k] = std::clamp(static_cast<int>(std::floor((centre[k] + distance - grid_origin_[k]) / cell_)), 0, grid_dims_[k] - 1);
+  }
+  for (int i = a[0]; i <= b[0]; ++i)
+    for (int j = a[1]; j <= b[1]; ++j)
+      for (int l = a[2]; l <= b[2]; ++l)
+        for (int t : cells_[(static_cast<std::size_t>(i) * grid_dims_[1] + j) * grid_dims_[2] + l])
+          if (near(t)) return true;
+  return false;
+}
+
 std::vector<MeshContact> TriangleMesh::sphere_contacts(const Vector3d& centre, double radius, double range) const {
   ContactScratch scratch;
   return sphere_contacts(centre, radius, range, scratch);

@@ -344,6 +344,9 @@ private:
   void bin_into_cells(const NeighbourBuild& nb, CellList& c, bool free_only) const;
   void mark_cells_near_free(const NeighbourBuild& nb);
   void build_pair_list(const NeighbourBuild& nb);
+  // Which particles a static mesh can reach before the next build: within R + range + skin of one of
+  // its triangles (a particle drifts less than half the skin between builds), into mesh_near_.
+  void mark_particles_near_meshes();
   void search_pair_share(const NeighbourBuild& nb, std::size_t share, std::size_t n_shares, PairRows& b,
                          std::vector<std::uint32_t>& row_lengths) const;
   void collect_row_candidates(const NeighbourBuild& nb, std::size_t i, RowCandidates& row) const;
@@ -400,6 +403,9 @@ private:
   // Whether add_plane_walls would change anything for particle i: a wall within its reach, or a
   // contact of the step before to end (an inactive wall's slot is zero and its history reset).
   bool near_a_plane_wall(std::size_t i) const;
+  // Whether add_mesh_contacts has anything to do for particle i: some mesh near it at the last build
+  // (mark_particles_near_meshes), or a mesh moved since, when every particle is asked.
+  bool near_a_mesh(std::size_t i) const;
   // The same for the meshes (each mesh's in turn; a contact per face, edge or vertex touched).
   [[gnu::noinline]] void add_mesh_contacts(std::size_t i, Vec3& f, Vec3& t, double& moment, double& worst,
                                          std::size_t& count);
@@ -493,6 +499,9 @@ private:
   std::vector<std::vector<MeshContactState>> mesh_hist_;
   std::vector<Vec3> mesh_slot_;
   double mesh_reach_ = -1.0;
+  double mesh_grid_skin_ = 0.0;    // the skin the meshes' grid cells were widened by [m]
+  std::vector<char> mesh_near_;    // per (particle, mesh), i·n_meshes + k: within reach at the last build
+  bool mesh_near_valid_ = false;   // no mesh has moved and no particle been added since that build
 
   // Walls and their per-(particle, wall) state, index i·n_walls + k.
   std::vector<PlaneWall> walls_;

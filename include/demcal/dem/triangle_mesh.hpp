@@ -59,6 +59,9 @@ public:
   // vertex is nearer (one contact on a flat or convex patch, however many triangles meet there).
   // Uses the search grid of prepare() when it covers radius + range, else tests every triangle.
   std::vector<MeshContact> sphere_contacts(const Eigen::Vector3d& centre, double radius, double range = 0) const;
+  // Whether any triangle comes within `distance` of `centre` (a cheaper question than the contacts':
+  // the first near triangle answers it). Uses the grid as sphere_contacts does.
+  bool any_within(const Eigen::Vector3d& centre, double distance) const;
   // The same into buffers the caller keeps (one per thread), so that a query in the force loop
   // allocates nothing once they have grown; returns scratch.contacts.
   struct ContactScratch {
