@@ -218,7 +218,10 @@ void System::mark_particles_near_meshes() {
     for (std::size_t k = 0; k < nm; ++k) {
       const std::size_t s = i * nm + k;
       const double reach = radius_[i] - jkr::scaled_gap_min * mesh_jkr_len_[s] + skin_;
-      mesh_near_[s] = meshes_[k].mesh.any_within(x_[i], reach);
+      // The box first: a mesh too large for a search grid tests every triangle in any_within.
+      const auto& box = mesh_box_[k];
+      const bool in_box = (x_[i].array() >= box.first.array() - skin_).all() && (x_[i].array() <= box.second.array() + skin_).all();
+      mesh_near_[s] = in_box && meshes_[k].mesh.any_within(x_[i], reach);
       // A particle this far had no contact at the last step; clear what would otherwise go stale.
       if (!mesh_near_[s]) {
         if (!mesh_hist_[i].empty()) std::erase_if(mesh_hist_[i], [&](const MeshContactState& c) { return c.mesh == k; });
