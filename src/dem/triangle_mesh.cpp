@@ -219,6 +219,20 @@ void TriangleMesh::prepare(double reach) {
   grid_valid_ = true;
 }
 
+template <class Visit>
+bool TriangleMesh::visit_cells_near(const Vector3d& centre, double reach, Visit&& visit) const {
+  std::array<int, 3> a{}, b{};
+  for (int k = 0; k < 3; ++k) {
+    a[k] = std::clamp(static_cast<int>(std::floor((centre[k] - reach - grid_origin_[k]) / cell_)), 0, grid_dims_[k] - 1);
+    b[k] = std::clamp(static_cast<int>(std::floor((centre[k] + reach - grid_origin_[k]) / cell_)), 0, grid_dims_[k] - 1);
+  }
+  for (int i = a[0]; i <= b[0]; ++i)
+    for (int j = a[1]; j <= b[1]; ++j)
+      for (int l = a[2]; l <= b[2]; ++l)
+        if (visit(cells_[(static_cast<std::size_t>(i) * grid_dims_[1] + j) * grid_dims_[2] + l])) return true;
+  return false;
+}
+
 bool TriangleMesh::any_within(const Vector3d& centre, double distance) const {
   auto near = [&](int t) {
     const auto& f = faces_[t];
@@ -230,17 +244,9 @@ bool TriangleMesh::any_within(const Vector3d& centre, double distance) const {
       if (near(static_cast<int>(t))) return true;
     return false;
   }
-  std::array<int, 3> a{}, b{};
-  for (int k = 0; k < 3; ++k) {
-    a[k] = std::clamp(static_cast<int>(std::floor((centre[k] - distance - grid_origin_[k]) / cell_)), 0, grid_dims_[k] - 1);
-    b[k] = std::clamp(static_cast<int>(std::floor((centre[k] + distance - grid_origin_[k]) / cell_)), 0, grid_dims_[k] - 1);
-  }
-  for (int i = a[0]; i <= b[0]; ++i)
-    for (int j = a[1]; j <= b[1]; ++j)
-      for (int l = a[2]; l <= b[2]; ++l)
-        for (int t : cells_[(static_cast<std::size_t>(i) * grid_dims_[1] + j) * grid_dims_[2] + l])
-          if (near(t)) return true;
-  return false;
+  return visit_cells_near(centre, distance, [&](const std::vector<int>& cell) {
+    return std::any_of(cell.begin(), cell.end(), near);
+  });
 }
 
 std::vector<MeshContact> TriangleMesh::sphere_contacts(const Vector3d& centre, double radius, double range) const {
@@ -255,17 +261,10 @@ const std::vector<MeshContact>& TriangleMesh::sphere_contacts(const Vector3d& ce
   candidates.clear();
   if (grid_valid_ && reach <= cell_) {
     // The sphere's reach fits in one cell, so the 2×2×2 block of cells around it holds every triangle it can touch.
-    std::array<int, 3> a{}, b{};
-    for (int k = 0; k < 3; ++k) {
-      a[k] = std::clamp(static_cast<int>(std::floor((centre[k] - reach - grid_origin_[k]) / cell_)), 0, grid_dims_[k] - 1);
-      b[k] = std::clamp(static_cast<int>(std::floor((centre[k] + reach - grid_origin_[k]) / cell_)), 0, grid_dims_[k] - 1);
-    }
-    for (int i = a[0]; i <= b[0]; ++i)
-      for (int j = a[1]; j <= b[1]; ++j)
-        for (int l = a[2]; l <= b[2]; ++l) {
-          const auto& c = cells_[(static_cast<std::size_t>(i) * grid_dims_[1] + j) * grid_dims_[2] + l];
-          candidates.insert(candidates.end(), c.begin(), c.end());
-        }
+    visit_cells_near(centre, reach, [&](const std::vector<int>& cell) {
+      candidates.insert(candidates.end(), cell.begin(), cell.end());
+      return false;
+    });
     std::sort(candidates.begin(), candidates.end());
     candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
   } else {

@@ -82,6 +82,10 @@ private:
   std::vector<std::array<int, 3>> faces_;
   std::vector<std::vector<int>> vertex_triangles_;  // the triangles holding each vertex
   std::size_t dropped_degenerate_ = 0;
+  // Calls visit(cell's triangle list) for each cell of the grid within reach of centre (reach ≤ the
+  // cell size: a 2×2×2 block at most) until visit returns true; returns whether it did.
+  template <class Visit>
+  bool visit_cells_near(const Eigen::Vector3d& centre, double reach, Visit&& visit) const;
   // Search grid: triangles listed in every cell their bounding box touches.
   double cell_ = 0;
   Eigen::Vector3d grid_origin_ = Eigen::Vector3d::Zero();
